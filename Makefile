@@ -1,0 +1,63 @@
+# Shocks in jammed ductile granular media with YADE: set-up, plugin, tests.
+#   make setup      Debian packages, YADE 2025.2.0 (cached outside the clone), the contact-law plugin, bin/yade
+#   make test       the test suite (runs make setup first)
+#   make plugin     rebuild only the contact-law plugin (seconds)
+# Variables: YADE_CACHE (where YADE is built, default ~/.cache/brake-shock), JOBS (build jobs).
+
+SHELL        := /bin/bash
+PYTHON       := /usr/bin/python3
+YADE_VERSION := 2025.2.0
+YADE_CACHE   ?= $(HOME)/.cache/brake-shock
+YADE_ROOT    := $(YADE_CACHE)/yade-$(YADE_VERSION)
+YADE_INSTALL := $(YADE_ROOT)/install
+YADE_STAMP   := $(YADE_INSTALL)/.setup-complete
+YADE_LIBDIR  := lib/x86_64-linux-gnu/yade-$(YADE_VERSION)
+TOP          := $(abspath .)
+BUILD        := $(TOP)/build
+# This clone's view of the cached YADE: the same files (symlinked) plus our plugin in its own
+# subfolder of the library directory, where YADE loads every lib*.so at start.
+PREFIX       := $(BUILD)/yade-prefix
+PLUGIN       := $(PREFIX)/$(YADE_LIBDIR)/brake/libBrake.so
+DEFAULTS_HPP := $(BUILD)/include/BrakeDefaults.hpp
+PYTEST_ARGS  ?=
+
+.PHONY: setup deps yade plugin test clean
+.DELETE_ON_ERROR:
+
+setup: deps yade plugin bin/yade bin/yade-batch
+
+deps:
+	@setup/install_deps.sh
+
+yade: $(YADE_STAMP)
+
+# the script itself decides whether the cached build matches its configuration (exits at once if so)
+$(YADE_STAMP): setup/build_yade.sh | deps
+	@setup/build_yade.sh "$(YADE_CACHE)"
+
+# the overlay prefix is remade when the cached install changes
+$(PREFIX)/.mirrored: $(YADE_STAMP)
+	@rm -rf $(PREFIX) && mkdir -p $(PREFIX)
+	@cp -rs $(YADE_INSTALL)/. $(PREFIX)/
+	@touch $@
+
+$(DEFAULTS_HPP): contact_law/brass260.json contact_law/__main__.py contact_law/brake.py
+	@mkdir -p $(dir $@)
+	@$(PYTHON) -m contact_law cxx-defaults > $@
+
+$(PLUGIN): contact_law/Brake.cpp contact_law/Brake.hpp $(DEFAULTS_HPP) $(PREFIX)/.mirrored setup/build_plugin.sh
+	@setup/build_plugin.sh $(YADE_ROOT)/build $@ contact_law/Brake.cpp $(TOP)/contact_law $(BUILD)/include
+
+plugin: $(PLUGIN)
+
+bin/yade bin/yade-batch: setup/launcher.sh.in Makefile
+	@mkdir -p bin
+	@sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@TOP@|$(TOP)|' \
+	     -e 's|@PROGRAM@|$(YADE_INSTALL)/bin/yade-$(YADE_VERSION)$(if $(findstring batch,$@),-batch)|' \
+	     -e 's|@VERSION@|$(YADE_VERSION)|' $< > $@.tmp && chmod +x $@.tmp && mv $@.tmp $@
+
+test: setup
+	$(PYTHON) -m pytest tests $(PYTEST_ARGS)
+
+clean:
+	rm -rf $(BUILD) bin

@@ -1,0 +1,32 @@
+"""Shared helpers: the project root on sys.path, and running scripts inside the project's YADE."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+YADE = ROOT / "bin" / "yade"
+DRIVERS = Path(__file__).with_name("yade_drivers")
+sys.path.insert(0, str(ROOT))
+
+
+def run_yade(script, *args, threads=1, timeout=1200):
+    """Run `bin/yade -n -x script args` and fail with its output if it fails."""
+    if not YADE.exists():
+        pytest.fail(f"{YADE} is missing: run `make setup` first")
+    cmd = [str(YADE), "-n", "-j", str(threads), "-x", str(script), *map(str, args)]
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+    if proc.returncode != 0:
+        raise AssertionError(f"{' '.join(cmd)} exited {proc.returncode}\n--- stdout\n"
+                             f"{proc.stdout[-4000:]}\n--- stderr\n{proc.stderr[-4000:]}")
+    return proc
+
+
+def run_driver(tmp_path_factory, driver, *experiments, threads=1):
+    """Run a YADE driver of tests/yade_drivers that writes its results as JSON; return them."""
+    out = tmp_path_factory.mktemp(driver) / "out.json"
+    run_yade(DRIVERS / f"{driver}.py", out, *experiments, threads=threads)
+    return json.loads(out.read_text())

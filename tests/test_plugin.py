@@ -1,0 +1,113 @@
+"""The C++ plugin inside YADE against the numpy law: pair constants, a prescribed history, impacts,
+refused materials, save/load. One YADE process runs every experiment (tests/yade_drivers/two_body.py)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import run_driver
+from contact_law import Material, Pair
+
+BRASS = Material.brass260()
+R_SMALL, R_BIG = 0.01, 0.02
+PAIRS = {"small-small": (R_SMALL, R_SMALL), "small-big": (R_SMALL, R_BIG), "big-big": (R_BIG, R_BIG),
+         "small-wall": (R_SMALL, math.inf), "big-wall": (R_BIG, math.inf)}
+
+
+@pytest.fixture(scope="module")
+def yade_results(tmp_path_factory):
+    return run_driver(tmp_path_factory, "two_body")
+
+
+@pytest.mark.parametrize("hertzian", [False, True])
+@pytest.mark.parametrize("name", PAIRS)
+def test_pair_constants_match_numpy_for_every_pair_type(yade_results, name, hertzian):
+    got = yade_results["pair_constants"][f"{name}/hertzian={hertzian}"]
+    want = Pair.of(BRASS, *PAIRS[name])
+    for field in ("E_star", "R_star", "d_y", "F_y", "d_p", "a_p", "n", "p0"):
+        assert got[field] == pytest.approx(getattr(want, field), rel=1e-12), field
+    assert got["kno"] == pytest.approx(4 / 3 * want.E_star * math.sqrt(want.R_star), rel=1e-12)
+    assert got["F"] == pytest.approx(float(want.hertz(got["d"])), rel=1e-9)
+
+
+@pytest.mark.parametrize("elastic", [False, True])
+def test_prescribed_history_gives_the_numpy_forces(yade_results, elastic):
+    rec = {k: np.asarray(v) for k, v in yade_results["prescribed_history"][f"elastic={elastic}"].items()}
+    pair = Pair.of(BRASS, R_SMALL, R_SMALL)
+    d, F = rec["d"], rec["F"]
+    # the path loads, unloads, reloads, separates and touches again
+    assert d.max() > 30 * pair.d_y and (d == 0).any() and (d[np.argmax(d == 0):] > 0).any()
+    F_ref = pair.force(d, elastic=elastic)
+    assert np.max(np.abs(F - F_ref)) <= 1e-9 * np.max(F_ref)
+    loaded = F_ref > 1e-3 * F_ref.max()
+    assert np.allclose(F[loaded], F_ref[loaded], rtol=1e-9, atol=0)
+    if elastic:
+        assert np.all(rec["d_max"] == 0) and rec["plastic_dissipation"] == 0
+        return
+    # history and dissipation: E_p of the first contact (before separation) against quadrature
+    first = slice(0, np.argmax(d == 0))
+    d_max = d[first].max()
+    assert rec["d_max"][first][-1] == pytest.approx(d_max, rel=1e-15)
+    assert rec["E_p"][first][-1] == pytest.approx(pair.plastic_energy(d_max), rel=1e-6)
+    second = slice(np.argmax(d == 0), None)
+    E_p_second = pair.plastic_energy(d[second].max())
+    assert rec["plastic_dissipation"] == pytest.approx(pair.plastic_energy(d_max) + E_p_second, rel=1e-6)
+    # the stiffness that sizes the time step: Hertz at max(d, d_max)
+    kn_ref = pair.hertz_stiffness(np.maximum(d, rec["d_max"]))
+    assert np.allclose(rec["kn"][d > 0], kn_ref[d > 0], rtol=1e-9)
+    unloading = (d > 0) & (d < rec["d_max"])
+    assert np.all(rec["kn"][unloading] > pair.loading_stiffness(d[unloading]))
+
+
+def collisions(yade_results, elastic, wall):
+    return [r for r in yade_results["collisions"] if r["elastic"] == elastic and r["wall"] == wall]
+
+
+@pytest.mark.parametrize("wall", [False, True])
+def test_elastic_switch_returns_the_impact_speed(yade_results, wall):
+    (run,) = collisions(yade_results, elastic=True, wall=wall)
+    assert run["restitution"] == pytest.approx(1.0, abs=1e-4)
+    assert run["KE_after"] == pytest.approx(run["KE_before"], rel=1e-4)
+    assert run["plastic_dissipation"] == 0.0
+
+
+@pytest.mark.parametrize("wall", [False, True])
+def test_brake_restitution_is_below_one_and_falls_with_impact_speed(yade_results, wall):
+    runs = sorted(collisions(yade_results, elastic=False, wall=wall), key=lambda r: r["v"])
+    e = np.array([r["restitution"] for r in runs])
+    assert np.all((e > 0) & (e < 1))
+    assert np.all(np.diff(e) < 0)
+    assert e[-1] < 0.6  # a 70 m/s impact dissipates most of its energy
+
+
+@pytest.mark.parametrize("wall", [False, True])
+def test_brake_impact_energy_is_kinetic_after_plus_plastic(yade_results, wall):
+    for run in collisions(yade_results, elastic=False, wall=wall):
+        balance = run["KE_after"] + run["plastic_dissipation"]
+        assert balance == pytest.approx(run["KE_before"], rel=1e-4), run["v"]
+        # the dissipation total holds the energy of the contact that was removed at separation
+        assert run["plastic_dissipation"] == pytest.approx(run["E_p_contact"], rel=1e-12)
+        R2 = math.inf if wall else R_SMALL
+        assert run["E_p_contact"] == pytest.approx(
+            Pair.of(BRASS, R_SMALL, R2).plastic_energy(run["d_max"]), rel=1e-5)
+
+
+@pytest.mark.parametrize("attribute", ["young", "poisson", "density", "sigma_y", "n", "p0"])
+def test_bad_material_is_refused_in_yade_naming_the_attribute(yade_results, attribute):
+    err = yade_results["bad_materials"][attribute]
+    assert err["type"] == "ValueError"
+    assert err["message"].startswith(f"BrakeMat.{attribute} must")
+
+
+def test_changed_inherited_attribute_is_caught_by_check(yade_results):
+    err = yade_results["bad_materials"]["check"]
+    assert err["type"] == "ValueError" and err["message"].startswith("BrakeMat.young must")
+
+
+def test_history_survives_save_and_load(yade_results):
+    res = yade_results["save_load"]
+    assert res["after"]["classes"] == ["BrakePhys", "BrakeMat"]
+    assert res["before"]["E_p"] > 0
+    for key, value in res["before"].items():
+        assert res["after"][key] == value, key

@@ -1,0 +1,210 @@
+"""Two-body experiments with the contact-law plugin, run inside YADE; results go to a JSON file.
+
+    bin/yade -n -x tests/yade_drivers/two_body.py OUT.json EXPERIMENT [EXPERIMENT...]
+
+Experiments: pair_constants, prescribed_history, collisions, bad_materials, save_load.
+The tests (tests/test_plugin.py) compare these numbers with the numpy law.
+"""
+
+import json
+import math
+import os
+import sys
+import tempfile
+
+from yade import Vector3, utils, wrapper
+
+from yade_scripts.laws import brake_law, brass, contact_engines
+
+O = wrapper.Omega()
+R_SMALL, R_BIG = 0.01, 0.02
+
+
+def new_scene(dt, elastic=False, hertzian_walls=True, integrate=True):
+    O.reset()
+    O.engines = contact_engines(elastic=elastic, hertzian_walls=hertzian_walls) + (
+        [wrapper.NewtonIntegrator(damping=0.0, gravity=(0, 0, 0))] if integrate else [])
+    O.dt = dt
+    mat = brass()
+    O.materials.append(mat)
+    return mat
+
+
+def add_sphere(x, radius, mat, vx=0.0):
+    body = utils.sphere(Vector3(x, 0, 0), radius, material=mat)
+    body.state.blockedDOFs = "zXYZ"  # in-plane, no rotation, as in the channel
+    body.state.vel = Vector3(vx, 0, 0)
+    return O.bodies.append(body)
+
+
+def add_wall(x_face, mat, side=-1):
+    """A fixed box wall whose face is the plane x = x_face; side=-1 puts the box at x < x_face."""
+    half = 0.05
+    body = utils.box(Vector3(x_face + side * half, 0, 0), (half, 0.1, 0.1), material=mat, fixed=True)
+    return O.bodies.append(body)
+
+
+def phys_of(i1, i2):
+    inter = O.interactions[i1, i2]
+    return inter.phys if inter is not None and inter.isReal else None
+
+
+PHYS_FIELDS = ("E_star", "R_star", "kno", "d_y", "F_y", "d_p", "a_p", "n", "p0")
+
+
+def pair_constants():
+    """Constants of the five pair types, built with and without the Ig2 'hertzian' wall flag."""
+    out = {}
+    overlap = 1e-8
+    for hertzian in (False, True):
+        for name, (r1, r2) in {"small-small": (R_SMALL, R_SMALL), "small-big": (R_SMALL, R_BIG),
+                               "big-big": (R_BIG, R_BIG), "small-wall": (R_SMALL, None),
+                               "big-wall": (R_BIG, None)}.items():
+            mat = new_scene(1e-9, hertzian_walls=hertzian, integrate=False)
+            a = add_sphere(0.0, r1, mat)
+            b = add_sphere(r1 + r2 - overlap, r2, mat) if r2 else add_wall(r1 - overlap, mat, side=+1)
+            O.step()
+            phys = phys_of(a, b)
+            entry = {f: getattr(phys, f) for f in PHYS_FIELDS}
+            entry["d"] = phys.d
+            entry["F"] = phys.F
+            out[f"{name}/hertzian={hertzian}"] = entry
+    return out
+
+
+def history_overlaps(d_y):
+    """Load, unload, reload past the old maximum, unload to separation, then a fresh contact."""
+    knots = [0.0, 20 * d_y, 8 * d_y, 35 * d_y, 14 * d_y, -2 * d_y, 10 * d_y, 3 * d_y]
+    steps_per_leg = 400
+    path = []
+    for a, b in zip(knots[:-1], knots[1:]):
+        path += [a + (b - a) * k / steps_per_leg for k in range(1, steps_per_leg + 1)]
+    return path
+
+
+def prescribed_history():
+    """Two small spheres driven at prescribed overlap (body 2 at a set velocity, nothing integrated
+    but kinematics); per step the overlap and force the plugin computed."""
+    out = {}
+    for elastic in (False, True):
+        mat = new_scene(1e-6, elastic=elastic)
+        a = add_sphere(0.0, R_SMALL, mat)
+        b = add_sphere(2 * R_SMALL, R_SMALL, mat)
+        for i in (a, b):
+            O.bodies[i].state.blockedDOFs = "xyzXYZ"  # kinematic: forces do not move them
+        d_y = 3.0816321131418397e-06  # small-small, from the numpy law; only shapes the path
+        records = {"d": [], "F": [], "d_max": [], "E_p": [], "kn": []}
+        for target in history_overlaps(d_y):
+            # next position of body 2 so that the overlap becomes `target` after this step
+            x_next = 2 * R_SMALL - target
+            O.bodies[b].state.vel = Vector3((x_next - O.bodies[b].state.pos[0]) / O.dt, 0, 0)
+            O.step()  # Newton moves body 2 to x_next; the next step's interaction loop sees it
+            phys = phys_of(a, b)
+            records["d"].append(phys.d if phys else 0.0)
+            records["F"].append(phys.F if phys else 0.0)
+            records["d_max"].append(phys.d_max if phys else 0.0)
+            records["E_p"].append(phys.E_p if phys else 0.0)
+            records["kn"].append(phys.kn if phys else 0.0)
+        records["plastic_dissipation"] = brake_law().totalPlasticDissipation()
+        out[f"elastic={elastic}"] = records
+    return out
+
+
+def collide(v, elastic, wall, dt):
+    """A head-on impact at relative speed v; velocities and energies before and after."""
+    mat = new_scene(dt, elastic=elastic)
+    gap = 1e-6
+    if wall:
+        w = add_wall(0.0, mat)
+        s = add_sphere(R_SMALL + gap, R_SMALL, mat, vx=-v)
+        movers, pair = [s], (w, s)
+    else:
+        a = add_sphere(-R_SMALL - gap / 2, R_SMALL, mat, vx=+v / 2)
+        b = add_sphere(+R_SMALL + gap / 2, R_SMALL, mat, vx=-v / 2)
+        movers, pair = [a, b], (a, b)
+
+    def kinetic():
+        return sum(0.5 * O.bodies[i].state.mass * O.bodies[i].state.vel.squaredNorm() for i in movers)
+
+    KE_before = kinetic()
+    law = brake_law()
+    d_max = E_p = 0.0
+    touched, steps = False, 0
+    while steps < 2_000_000:
+        O.step()
+        steps += 1
+        phys = phys_of(*pair)
+        if phys is not None:
+            touched = True
+            d_max = max(d_max, phys.d)
+            E_p = phys.E_p
+        elif touched:
+            break
+    vel = [O.bodies[i].state.vel[0] for i in movers]
+    approach = v
+    separation = vel[0] if wall else vel[1] - vel[0]
+    return {"v": v, "elastic": elastic, "wall": wall, "dt": dt, "steps": steps,
+            "restitution": separation / approach, "KE_before": KE_before, "KE_after": kinetic(),
+            "E_p_contact": E_p, "plastic_dissipation": law.totalPlasticDissipation(), "d_max": d_max}
+
+
+def collisions():
+    runs = []
+    for wall in (False, True):
+        runs.append(collide(1.0, elastic=True, wall=wall, dt=1e-8))
+        for v in (0.1, 0.5, 1.0, 5.0, 20.0, 70.0):
+            runs.append(collide(v, elastic=False, wall=wall, dt=1e-8))
+    return runs
+
+
+def bad_materials():
+    """Each invalid attribute, at construction and by assignment, and the error it gives."""
+    cases = {"young": -1e9, "poisson": 0.5, "density": 0.0, "sigma_y": -1.0, "n": 1.9, "p0": 2e8}
+    out = {}
+    for attribute, value in cases.items():
+        try:
+            wrapper.BrakeMat(**{attribute: value})
+            out[attribute] = {"type": None, "message": ""}
+        except Exception as error:  # what the user would see
+            out[attribute] = {"type": type(error).__name__, "message": str(error)}
+    mat = wrapper.BrakeMat()
+    mat.young = -5.0  # inherited attribute: checked by check() and by the Ip2 functor
+    try:
+        mat.check()
+        out["check"] = {"type": None, "message": ""}
+    except Exception as error:
+        out["check"] = {"type": type(error).__name__, "message": str(error)}
+    return out
+
+
+def save_load():
+    """History and the dissipation total survive O.save / O.load."""
+    mat = new_scene(1e-6)
+    a = add_sphere(0.0, R_SMALL, mat)
+    b = add_sphere(2 * R_SMALL - 3e-5, R_SMALL, mat)
+    for i in (a, b):
+        O.bodies[i].state.blockedDOFs = "xyzXYZ"
+    O.step()
+    before = phys_of(a, b)
+    saved = {f: getattr(before, f) for f in ("d_max", "F_max", "d_R", "Rbar", "E_p", "W_L")}
+    saved["dissipation"] = brake_law().totalPlasticDissipation()
+    path = os.path.join(tempfile.mkdtemp(), "state.yade.gz")
+    O.save(path)
+    O.reset()
+    O.load(path)
+    after = phys_of(a, b)
+    loaded = {f: getattr(after, f) for f in ("d_max", "F_max", "d_R", "Rbar", "E_p", "W_L")}
+    loaded["dissipation"] = brake_law().totalPlasticDissipation()
+    loaded["classes"] = [type(after).__name__, type(O.materials[0]).__name__]
+    return {"before": saved, "after": loaded}
+
+
+EXPERIMENTS = {f.__name__: f for f in (pair_constants, prescribed_history, collisions, bad_materials, save_load)}
+
+if __name__ == "__main__":
+    out_path, names = sys.argv[1], sys.argv[2:] or list(EXPERIMENTS)
+    results = {name: EXPERIMENTS[name]() for name in names}
+    tmp = out_path + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(results, f)
+    os.replace(tmp, out_path)

@@ -1,0 +1,203 @@
+"""Drive the piston into a jammed state and record the shock (SPEC section 3, step 4).
+
+Runs inside YADE. The left wall moves right at u_p, no damping, fixed time step (NVE). Every
+record_interval the recorder stores per granule x, y, v_x, v_y and the scene's scalars; the piston
+work W is summed every step. The run stops by itself when the front (v_x above v_front) reaches the
+far zone next to the right wall, or at t_max, and stops with a message naming the likely cause when
+it blows up (a non-finite state, an overlap past a quarter diameter, or an energy balance that is
+off). Output: one directory with params.json, series.npz, log.txt and summary.json.
+"""
+
+import dataclasses
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+from yade import wrapper
+
+from yade_scripts import scene
+from yade_scripts.jam import JamParams, load_state
+from yade_scripts.laws import brake_law
+from yade_scripts.provenance import atomic_write_json, versions
+
+O = wrapper.Omega()
+#: Largest piston speed for which the law is meaningful (overlaps below a quarter diameter), SPEC 2.
+U_P_MAX = 150.0
+
+
+class BlowUp(RuntimeError):
+    """The integration failed; the message names the likely cause."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ImpactParams:
+    u_p: float  # m/s
+    dt: float = 1e-7  # s
+    record_interval: float = 1e-5  # s
+    t_max: float = 0.05  # s
+    v_front: float = 0.005  # m/s, front threshold used by the stop rule
+    far_zone: float = 0.2  # m, the run stops when the front gets this close to the right wall
+    energy_tol: float = 0.05  # relative imbalance of W = dKE + dU + dE_p that counts as a blow-up
+
+    def __post_init__(self):
+        if not (math.isfinite(self.u_p) and 0 < self.u_p <= U_P_MAX):
+            raise ValueError(f"u_p must be in (0, {U_P_MAX:g}] m/s (the law is meaningful while "
+                             f"overlaps stay below a quarter diameter), got {self.u_p!r}")
+        if not (math.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"dt must be a positive time step in s, got {self.dt!r}")
+        if not (self.record_interval >= self.dt and self.t_max > self.dt):
+            raise ValueError("need record_interval >= dt and t_max > dt")
+
+    def key(self, state_key: str) -> str:
+        return f"{state_key}~u_p={self.u_p:g}mps~dt={self.dt:g}"
+
+
+class Recorder:
+    """Frames of the granules and the scalars of the scene; W summed each step by `accumulate`."""
+
+    def __init__(self, u_p):
+        self.u_p = u_p
+        self.W = 0.0
+        law = brake_law()
+        self.law = law
+        _, _, self.mass, self.radius = scene.granule_arrays()
+        c = law.contactArrays()
+        self.n_bodies = len(O.bodies)
+        self.initial_keys = self.pair_keys(c)
+        self.E_p0 = law.totalPlasticDissipation()
+        self.KE0 = scene.kinetic_energy()
+        self.U0 = law.elasticEnergy()
+        self.at_impact = {k: np.asarray(v) for k, v in c.items()}
+        self.columns = {k: [] for k in ("t", "step", "x_piston", "F_piston", "W", "KE", "U", "E_p",
+                                        "n_contacts", "n_new", "n_yielded", "max_overlap_ratio")}
+        self.frames = {k: [] for k in ("x", "y", "vx", "vy")}
+        self.seconds = 0.0
+        body_radius = np.full(self.n_bodies, np.inf)
+        body_radius[scene.FIRST_GRANULE:] = self.radius
+        self.body_radius = body_radius
+
+    def pair_keys(self, c):
+        return np.asarray(c["id1"], dtype=np.int64) * self.n_bodies + np.asarray(c["id2"], dtype=np.int64)
+
+    def accumulate(self):
+        """Called every step between the interaction loop and the integrator."""
+        self.W += -O.forces.f(scene.LEFT)[0] * self.u_p * O.dt
+
+    def record(self):
+        start = time.perf_counter()
+        pos, vel, _, _ = scene.granule_arrays()
+        c = self.law.contactArrays()
+        d = np.asarray(c["d"])
+        limit = 0.5 * np.minimum(self.body_radius[np.asarray(c["id1"], dtype=int)],
+                                 self.body_radius[np.asarray(c["id2"], dtype=int)])  # quarter diameter
+        ke = float(0.5 * np.sum(self.mass * np.sum(vel**2, axis=1)))
+        row = {"t": O.time, "step": O.iter, "x_piston": scene.wall_faces()[0],
+               "F_piston": -O.forces.f(scene.LEFT)[0], "W": self.W, "KE": ke,
+               "U": self.law.elasticEnergy(), "E_p": self.law.totalPlasticDissipation() - self.E_p0,
+               "n_contacts": len(d), "n_new": int(np.sum(~np.isin(self.pair_keys(c), self.initial_keys))),
+               "n_yielded": int(np.sum(c["yielded"])),
+               "max_overlap_ratio": float(np.max(d / limit)) if len(d) else 0.0}
+        for k, v in row.items():
+            self.columns[k].append(v)
+        for k, v in (("x", pos[:, 0]), ("y", pos[:, 1]), ("vx", vel[:, 0]), ("vy", vel[:, 1])):
+            self.frames[k].append(v.copy())
+        self.seconds += time.perf_counter() - start
+        return row, pos, vel
+
+    def balance_error(self, row):
+        """(W - dKE - dU - dE_p) / W."""
+        stored = (row["KE"] - self.KE0) + (row["U"] - self.U0) + row["E_p"]
+        return (row["W"] - stored) / row["W"] if row["W"] > 0 else 0.0
+
+    def save(self, path, extra):
+        arrays = {k: np.asarray(v) for k, v in self.columns.items()}
+        arrays.update({k: np.asarray(v) for k, v in self.frames.items()})
+        arrays.update(mass=self.mass, radius=self.radius)
+        arrays.update({f"impact_{k}": v for k, v in self.at_impact.items()})
+        arrays.update({k: np.asarray(v) for k, v in extra.items()})
+        tmp = Path(str(path) + ".tmp.npz")
+        np.savez_compressed(tmp, **arrays)
+        tmp.replace(path)
+
+
+def blow_up_cause(params, reason):
+    dt_crit = scene.critical_time_step()
+    if params.dt >= dt_crit:
+        return (f"{reason}: the time step dt = {params.dt:g} s is above the critical step "
+                f"{dt_crit:.3g} s of the contacts now; lower dt")
+    return (f"{reason}: dt = {params.dt:g} s is below the critical step {dt_crit:.3g} s, so the "
+            f"piston speed u_p = {params.u_p:g} m/s is likely too strong for the model or the step")
+
+
+def run(state_dir, params: ImpactParams, out_dir, log=print):
+    """One impact from a cached state. Returns the summary dict (also written to summary.json)."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "summary.json").unlink(missing_ok=True)
+    manifest = load_state(state_dir)
+    law = manifest["params"]["law"]
+    brake_law().elastic = (law == "hertz")
+    dt_crit = scene.critical_time_step()
+    if params.dt >= dt_crit:
+        raise ValueError(f"unstable time step: dt = {params.dt:g} s is above the critical step "
+                         f"{dt_crit:.3g} s of the jammed state (2 sqrt(m/K)); choose a smaller dt")
+    newton = scene.newton()
+    newton.damping = 0.0
+    O.dt = params.dt
+    O.iter, O.time = 0, 0.0
+    piston = O.bodies[scene.LEFT]
+    piston.state.vel = (params.u_p, 0, 0)
+    recorder = Recorder(params.u_p)
+    engines = list(O.engines)
+    engines.insert(engines.index(newton),
+                   wrapper.PyRunner(iterPeriod=1, command="_impact_recorder.accumulate()"))
+    O.engines = engines
+    import builtins
+    builtins._impact_recorder = recorder  # PyRunner commands run in the global namespace
+
+    x_right = scene.wall_faces()[1]
+    steps_per_record = max(1, int(round(params.record_interval / params.dt)))
+    reason, status, t0 = None, "ok", time.time()
+    recorder.record()
+    try:
+        while reason is None:
+            O.run(steps_per_record, True)
+            row, pos, vel = recorder.record()
+            if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
+                raise BlowUp(blow_up_cause(params, "non-finite positions or velocities"))
+            if row["max_overlap_ratio"] > 1.0:
+                raise BlowUp(blow_up_cause(params, "an overlap exceeds a quarter diameter"))
+            err = recorder.balance_error(row)
+            if abs(err) > params.energy_tol and row["W"] > 1e-3 * abs(recorder.U0) + 1e-9:
+                raise BlowUp(blow_up_cause(params, f"energy balance off by {err:.1%} of the piston work"))
+            moving = vel[:, 0] > params.v_front
+            if np.any(pos[moving, 0] > x_right - params.far_zone):
+                reason = f"front reached {params.far_zone:g} m from the right wall"
+            elif O.time >= params.t_max:
+                reason = f"time limit t_max = {params.t_max:g} s"
+            if len(recorder.columns["t"]) % 20 == 0:
+                log(f"impact: t {O.time:.4g} s, step {O.iter}, W {row['W']:.4g} J, "
+                    f"balance {err:+.2e}, front zone max v_x {vel[:, 0].max():.3g} m/s")
+    except BlowUp as error:
+        status, reason = "blown-up", str(error)
+        log(f"impact: STOPPED, {reason}")
+    wall = time.time() - t0
+    last = {k: v[-1] for k, v in recorder.columns.items()}
+    summary = {"key": out_dir.name, "status": status, "stop_reason": reason, "law": law,
+               "P0_target": manifest["params"]["P0"], "P0": manifest["report"]["P0"],
+               "u_p": params.u_p, "dt": params.dt, "steps": int(O.iter), "t_end": O.time,
+               "wall_time_s": wall, "steps_per_s": O.iter / wall if wall > 0 else None,
+               "recorder_share": recorder.seconds / wall if wall > 0 else None,
+               "W": last["W"], "balance_error": recorder.balance_error(last),
+               "E_p": last["E_p"], "n_new": last["n_new"], "max_overlap_ratio": last["max_overlap_ratio"],
+               "yielded_fraction_at_impact": float(np.mean(recorder.at_impact["yielded"]))
+               if len(recorder.at_impact["yielded"]) else 0.0}
+    recorder.save(out_dir / "series.npz", {"x_right": x_right, "u_p": params.u_p, "dt": params.dt})
+    atomic_write_json(out_dir / "params.json", {"impact": dataclasses.asdict(params), "law": law,
+                                                "state": manifest["params"], "state_dir": str(state_dir),
+                                                "versions": versions()})
+    atomic_write_json(out_dir / "summary.json", summary)
+    if status != "ok":
+        raise BlowUp(reason)
+    return summary

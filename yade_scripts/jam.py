@@ -1,0 +1,162 @@
+"""Jam a channel to a confining pressure P0 and cache the state (SPEC section 3, steps 1-3).
+
+Runs inside YADE. Steps: random fill; compression (top and left walls inward) to P0 by energy
+minimisation of the elastic packing (yade_scripts/packing.py); in YADE, damped relaxation under the
+elastic law until the kinetic energy is at most 1e-8 J and P0 measured from the wall forces; for the
+elastoplastic law, the switch to Brake and a second relaxation. The state is saved atomically with a
+manifest of its parameters and code version; a state whose manifest does not match, or whose file
+does not match its checksum, is rebuilt, never used.
+"""
+
+import dataclasses
+import hashlib
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from yade import wrapper
+
+from contact_law import Material
+from yade_scripts import packing as pk
+from yade_scripts import scene
+from yade_scripts.laws import brake_law
+from yade_scripts.provenance import (STATE_SOURCES, atomic_write_json, file_sha256, sources_hash,
+                                     versions)
+
+O = wrapper.Omega()
+LAWS = ("hertz", "brake")
+DEFAULT_CHANNEL = pk.Channel()
+
+
+@dataclasses.dataclass(frozen=True)
+class JamParams:
+    P0: float  # Pa
+    law: str = "brake"
+    channel: pk.Channel = DEFAULT_CHANNEL
+    ke_max: float = 1e-8  # J, kinetic energy at rest
+    damping: float = 0.7  # NewtonIntegrator (non-viscous) damping while relaxing
+    P_tol: float = 0.02  # relative tolerance on P0 measured in YADE
+
+    def __post_init__(self):
+        if not (isinstance(self.P0, (int, float)) and math.isfinite(self.P0) and self.P0 > 0):
+            raise ValueError(f"P0 must be a positive pressure in Pa, got {self.P0!r}")
+        if self.law not in LAWS:
+            raise ValueError(f"unknown law {self.law!r}: choose one of {', '.join(LAWS)}")
+
+    @property
+    def key(self) -> str:
+        ch = self.channel
+        key = (f"P0={self.P0 / 1e3:g}kPa~law={self.law}~seed={ch.seed}~N={ch.n_granules}"
+               f"~W={ch.width:g}m~L={ch.length:g}m")
+        rest = {k: v for k, v in dataclasses.asdict(ch).items()
+                if k not in ("seed", "n_granules", "width", "length")}
+        if rest != {k: getattr(DEFAULT_CHANNEL, k) for k in rest}:
+            key += "~ch=" + hashlib.sha256(json.dumps(rest, sort_keys=True).encode()).hexdigest()[:8]
+        return key
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def relax(ke_max, damping, log, max_steps=2_000_000, check_every=200, min_steps=1000):
+    """Damped steps until the granules' kinetic energy is at most ke_max. Returns (steps, KE)."""
+    scene.newton().damping = damping
+    O.dt = 0.3 * scene.critical_time_step()
+    steps, ke = 0, math.inf
+    while steps < max_steps:
+        O.run(check_every, True)
+        steps += check_every
+        ke = scene.kinetic_energy()
+        if steps % (50 * check_every) == 0:
+            log(f"relax: {steps} steps, KE {ke:.3g} J")
+            O.dt = 0.3 * scene.critical_time_step()  # contacts stiffen or soften as it settles
+        if ke <= ke_max and steps >= min_steps:
+            return steps, ke
+    raise RuntimeError(f"relaxation did not reach KE <= {ke_max} J in {max_steps} steps (KE {ke:.3g} J)")
+
+
+def contact_report():
+    c = brake_law().contactArrays()
+    F, F_y = np.asarray(c["F"]), np.asarray(c["F_y"])
+    granule_pair = np.minimum(c["id1"], c["id2"]) >= scene.FIRST_GRANULE
+    n_granules = len(O.bodies) - scene.FIRST_GRANULE
+    return {"contacts": int(len(F)), "granule_contacts": int(granule_pair.sum()),
+            "coordination": float(2 * granule_pair.sum() / n_granules),
+            "over_yield_fraction": float(np.mean(F > F_y)) if len(F) else 0.0,
+            "yielded_fraction": float(np.mean(c["yielded"])) if len(F) else 0.0}
+
+
+def build_state(params: JamParams, log=print) -> dict:
+    """Fill, jam and relax in the current Omega; returns the report."""
+    material = Material.brass260()
+    t0 = time.time()
+    fill = pk.random_fill(params.channel)
+    packed, numpy_report = pk.jam(fill, material, params.P0, log=log)
+    t_min = time.time() - t0
+    scene.build(packed, elastic=True)
+    steps, ke = relax(params.ke_max, params.damping, log)
+    P, sxx, syy = scene.wall_stress(pk.STRESS_DEPTH)
+    report = {"minimisation": numpy_report, "minimisation_time_s": t_min,
+              "elastic": {"relax_steps": steps, "KE": ke, "P0": P, "sigma_xx": sxx, "sigma_yy": syy,
+                          "stress_ratio": syy / sxx, **contact_report()}}
+    log(f"jam: elastic state P0 {P:.5g} Pa, sigma_yy/sigma_xx {syy / sxx:.3f}, KE {ke:.3g} J")
+    if params.law == "brake":
+        brake_law().elastic = False
+        steps, ke = relax(params.ke_max, params.damping, log)
+        P, sxx, syy = scene.wall_stress(pk.STRESS_DEPTH)
+        report["brake"] = {"relax_steps": steps, "KE": ke, "P0": P, "sigma_xx": sxx, "sigma_yy": syy,
+                           "stress_ratio": syy / sxx, **contact_report()}
+        log(f"jam: after the switch to Brake P0 {P:.5g} Pa, yielded fraction "
+            f"{report['brake']['yielded_fraction']:.4f}")
+    final = report[params.law if params.law == "brake" else "elastic"]
+    if abs(final["P0"] / params.P0 - 1) > params.P_tol:
+        raise RuntimeError(f"jammed state carries {final['P0']:.5g} Pa, not P0 = {params.P0:.5g} Pa "
+                           f"within {params.P_tol:.0%}")
+    report.update(P0=final["P0"], stress_ratio=final["stress_ratio"],
+                  area_fraction=numpy_report["area_fraction"], n_granules=params.channel.n_granules,
+                  wall_time_s=time.time() - t0, faces=scene.wall_faces())
+    return report
+
+
+def manifest_matches(directory: Path, params: JamParams) -> bool:
+    manifest = directory / "manifest.json"
+    state = directory / "state.yade.gz"
+    if not (manifest.exists() and state.exists()):
+        return False
+    try:
+        m = json.loads(manifest.read_text())
+    except (OSError, json.JSONDecodeError):
+        return False
+    return (m.get("params") == json.loads(json.dumps(params.as_dict()))
+            and m.get("code") == sources_hash(STATE_SOURCES)
+            and m.get("sha256") == file_sha256(state))
+
+
+def jammed_state(params: JamParams, states_dir="states", log=print) -> Path:
+    """Directory of the cached state for params, built (or rebuilt) when missing or not matching."""
+    directory = Path(states_dir) / params.key
+    if manifest_matches(directory, params):
+        log(f"jam: reusing {directory}")
+        return directory
+    if directory.exists():
+        log(f"jam: {directory} is stale, incomplete or corrupt: rebuilding it")
+    directory.mkdir(parents=True, exist_ok=True)
+    (directory / "manifest.json").unlink(missing_ok=True)
+    report = build_state(params, log)
+    tmp = directory / f"state.{os.getpid()}.tmp.yade.gz"
+    O.save(str(tmp))
+    os.replace(tmp, directory / "state.yade.gz")
+    atomic_write_json(directory / "manifest.json", {
+        "params": params.as_dict(), "code": sources_hash(STATE_SOURCES),
+        "sha256": file_sha256(directory / "state.yade.gz"), "report": report, "versions": versions()})
+    return directory
+
+
+def load_state(directory: Path) -> dict:
+    """Load a cached state into Omega; returns its manifest."""
+    manifest = json.loads((Path(directory) / "manifest.json").read_text())
+    O.load(str(Path(directory) / "state.yade.gz"))
+    return manifest

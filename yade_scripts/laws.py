@@ -1,0 +1,41 @@
+"""The contact laws as YADE objects: the brass material and the engine chain that computes contacts.
+
+Runs inside YADE (bin/yade). Every scene of the project, from two spheres to the full channel, gets its
+contacts from `contact_engines`, so the law is configured in one place.
+"""
+
+from yade import wrapper
+
+
+def brass(**overrides):
+    """A BrakeMat; its defaults are the study's brass 260 (contact_law/brass260.json)."""
+    return wrapper.BrakeMat(**overrides)
+
+
+def contact_engines(elastic=False, hertzian_walls=True):
+    """ForceResetter, collider and the interaction loop of frictionless spheres and box walls.
+
+    elastic: start with the Hertz law (the Brake law's elastic switch) instead of Brake's.
+    hertzian_walls: the Ig2 flag that gives box walls a huge radius; the Ip2 functor takes R* from
+    the shapes anyway, so a wall contact has R* = R_granule either way.
+    """
+    return [
+        wrapper.ForceResetter(),
+        wrapper.InsertionSortCollider([wrapper.Bo1_Sphere_Aabb(), wrapper.Bo1_Box_Aabb()]),
+        wrapper.InteractionLoop(
+            [wrapper.Ig2_Sphere_Sphere_ScGeom(), wrapper.Ig2_Box_Sphere_ScGeom(hertzian=hertzian_walls)],
+            [wrapper.Ip2_BrakeMat_BrakeMat_BrakePhys()],
+            [wrapper.Law2_ScGeom_BrakePhys_Brake(elastic=elastic)],
+        ),
+    ]
+
+
+def brake_law(omega=None):
+    """The Law2_ScGeom_BrakePhys_Brake functor of the current scene."""
+    omega = omega or wrapper.Omega()
+    for engine in omega.engines:
+        if isinstance(engine, wrapper.InteractionLoop):
+            for law in engine.lawDispatcher.functors:
+                if isinstance(law, wrapper.Law2_ScGeom_BrakePhys_Brake):
+                    return law
+    raise LookupError("the scene has no Law2_ScGeom_BrakePhys_Brake in an InteractionLoop")

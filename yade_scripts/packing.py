@@ -1,0 +1,277 @@
+"""The granules of the channel and their jamming by energy minimisation (numpy, no YADE needed).
+
+A frictionless elastic packing at rest is a minimum of its Hertz energy, so the jammed state of SPEC
+section 3 is found by minimising U = sum 2/5 k d^(5/2) over the granule positions (L-BFGS, exact
+gradient) inside the channel, while the top and left walls are moved inward until the wall stress
+gives P0. This replaces hundreds of thousands of damped time steps; YADE then takes the packing,
+relaxes it under damping and measures P0 itself from the wall forces (yade_scripts/jam.py).
+
+Coordinates: x along the channel, from the left wall (the piston) at x_left to the right wall at
+x = length; y across, from the bottom wall at y = 0 to the top wall at y_top. SI units.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy import optimize
+from scipy.spatial import cKDTree
+
+from contact_law import Material
+
+#: Out-of-plane thickness that turns wall forces into stresses (SPEC section 3): the big diameter.
+STRESS_DEPTH = 0.04
+
+
+@dataclass(frozen=True)
+class Channel:
+    """The channel and its granules: sizes in m, the number of granules, the fraction of them that
+    are big (by number) and the seed of the random fill."""
+
+    width: float = 0.4
+    length: float = 4.0
+    d_small: float = 0.02
+    d_big: float = 0.04
+    n_granules: int = 1375
+    big_fraction: float = 2.0 / 3.0
+    seed: int = 1
+
+    def __post_init__(self):
+        if not (self.d_small > 0 and self.d_big >= self.d_small):
+            raise ValueError(f"need 0 < d_small <= d_big, got {self.d_small}, {self.d_big} m")
+        if self.width < 2 * self.d_big or self.length < 2 * self.d_big:
+            raise ValueError(f"channel {self.length} x {self.width} m is too small for granules of "
+                             f"{self.d_big} m (needs at least two diameters each way)")
+        if not (self.n_granules >= 2 and 0.0 <= self.big_fraction <= 1.0):
+            raise ValueError(f"need n_granules >= 2 and big_fraction in [0, 1], got "
+                             f"{self.n_granules}, {self.big_fraction}")
+        if self.area_fraction > 0.86:
+            raise ValueError(f"{self.n_granules} granules fill {self.area_fraction:.3f} of the "
+                             f"channel, past jamming (~0.84): use fewer granules or a larger channel")
+
+    @property
+    def n_big(self) -> int:
+        return int(round(self.n_granules * self.big_fraction))
+
+    def radii(self) -> np.ndarray:
+        """Radii, big ones first."""
+        n_big = self.n_big
+        return np.concatenate([np.full(n_big, self.d_big / 2), np.full(self.n_granules - n_big, self.d_small / 2)])
+
+    @property
+    def area_fraction(self) -> float:
+        return float(np.sum(math.pi * self.radii() ** 2) / (self.width * self.length))
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class Packing:
+    """Granule centres (n, 2), radii (n,), and the wall positions x_left, x_right, y_top (y_bottom = 0)."""
+
+    xy: np.ndarray
+    radii: np.ndarray
+    x_left: float
+    x_right: float
+    y_top: float
+
+    @property
+    def length(self) -> float:
+        return self.x_right - self.x_left
+
+    @property
+    def area_fraction(self) -> float:
+        return float(np.sum(math.pi * self.radii**2) / (self.length * self.y_top))
+
+    def scaled(self, lam: float) -> "Packing":
+        """Top and left walls moved inward by the factor lam (< 1 compresses), granules carried
+        affinely with them about the fixed bottom-right corner."""
+        xy = self.xy.copy()
+        xy[:, 0] = self.x_right - lam * (self.x_right - xy[:, 0])
+        xy[:, 1] *= lam
+        return Packing(xy, self.radii, self.x_right - lam * self.length, self.x_right, lam * self.y_top)
+
+
+def random_fill(channel: Channel, margin: float = 1.0) -> Packing:
+    """Granules at random, without overlap, in the channel: random sequential placement in a box
+    enlarged until placement is easy, then an affine squeeze into the channel (overlaps there are
+    removed by the first minimisation)."""
+    rng = np.random.default_rng(channel.seed)
+    radii = rng.permutation(channel.radii())
+    # random sequential addition stalls near A_f 0.5 in 2D; place at 0.45 and squeeze
+    stretch = math.sqrt(max(1.0, channel.area_fraction / 0.45)) * margin
+    L, W = channel.length * stretch, channel.width * stretch
+    order = np.argsort(-radii)  # big first: they are the hard ones to place
+    cell = 2 * radii.max()
+    nx, ny = int(L // cell) + 1, int(W // cell) + 1
+    grid: dict[tuple[int, int], list[int]] = {}
+    xy = np.zeros((len(radii), 2))
+    for i in order:
+        r = radii[i]
+        for _attempt in range(100000):
+            p = np.array([rng.uniform(r, L - r), rng.uniform(r, W - r)])
+            cx, cy = int(p[0] // cell), int(p[1] // cell)
+            ok = True
+            for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
+                for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+                    for j in grid.get((gx, gy), ()):
+                        if np.sum((xy[j] - p) ** 2) < (r + radii[j]) ** 2:
+                            ok = False
+                            break
+                    if not ok:
+                        break
+                if not ok:
+                    break
+            if ok:
+                xy[i] = p
+                grid.setdefault((cx, cy), []).append(i)
+                break
+        else:  # pragma: no cover - only for absurd parameters, refused by Channel already
+            raise RuntimeError("random fill failed to place a granule")
+    xy[:, 0] *= channel.length / L
+    xy[:, 1] *= channel.width / W
+    return Packing(xy, radii, 0.0, channel.length, channel.width)
+
+
+class HertzEnergy:
+    """Hertz energy of a packing and its gradient, granule-granule and granule-wall (flat: R* = R)."""
+
+    def __init__(self, radii: np.ndarray, material: Material):
+        self.radii = radii
+        self.E_star = material.E_star
+        self.k_wall = 4.0 / 3.0 * self.E_star * np.sqrt(radii)
+        self.pairs = np.zeros((0, 2), dtype=int)
+
+    def update_pairs(self, xy: np.ndarray, skin: float):
+        """Candidate pairs: centres closer than R_i + R_j + skin."""
+        tree = cKDTree(xy)
+        cand = tree.query_pairs(2 * self.radii.max() + skin, output_type="ndarray")
+        i, j = cand[:, 0], cand[:, 1]
+        close = np.linalg.norm(xy[i] - xy[j], axis=1) < self.radii[i] + self.radii[j] + skin
+        self.pairs = cand[close]
+        r_i, r_j = self.radii[self.pairs[:, 0]], self.radii[self.pairs[:, 1]]
+        self.k_pair = 4.0 / 3.0 * self.E_star * np.sqrt(r_i * r_j / (r_i + r_j))
+        self.reference_xy = xy.copy()
+        self.skin = skin
+
+    def pair_overlaps(self, xy):
+        i, j = self.pairs[:, 0], self.pairs[:, 1]
+        r = xy[j] - xy[i]
+        dist = np.linalg.norm(r, axis=1)
+        return i, j, r, dist, self.radii[i] + self.radii[j] - dist
+
+    def wall_overlaps(self, xy, walls):
+        """Overlaps (n, 4) with the left, right, bottom and top walls."""
+        x_left, x_right, y_top = walls
+        R = self.radii
+        return np.stack([R - (xy[:, 0] - x_left), R - (x_right - xy[:, 0]), R - xy[:, 1],
+                         R - (y_top - xy[:, 1])], axis=1)
+
+    def energy_and_gradient(self, flat, walls):
+        xy = flat.reshape(-1, 2)
+        if np.abs(xy - self.reference_xy).max() > self.skin / 2:
+            # a granule may have reached one that is not a candidate yet: the list stays exact
+            # because every pair it adds is still apart
+            self.update_pairs(xy, self.skin)
+        grad = np.zeros_like(xy)
+        i, j, r, dist, d = self.pair_overlaps(xy)
+        on = d > 0
+        d_on = d[on]
+        F = self.k_pair[on] * d_on**1.5
+        U = 0.4 * np.sum(F * d_on)
+        push = (F / dist[on])[:, None] * r[on]
+        np.add.at(grad, i[on], push)
+        np.subtract.at(grad, j[on], push)
+        dw = self.wall_overlaps(xy, walls)
+        dw_on = np.clip(dw, 0.0, None)
+        Fw = self.k_wall[:, None] * dw_on**1.5
+        U += 0.4 * np.sum(Fw * dw_on)
+        # d(overlap)/dx: left -1, right +1; d/dy: bottom -1, top +1
+        grad[:, 0] += -Fw[:, 0] + Fw[:, 1]
+        grad[:, 1] += -Fw[:, 2] + Fw[:, 3]
+        return U, grad.ravel()
+
+    def wall_forces(self, xy, walls):
+        """Total normal force on the left, right, bottom and top walls (N, compressive > 0)."""
+        dw = np.clip(self.wall_overlaps(xy, walls), 0.0, None)
+        return (self.k_wall[:, None] * dw**1.5).sum(axis=0)
+
+    def contact_count(self, xy, walls):
+        *_, d = self.pair_overlaps(xy)
+        return int(np.sum(d > 0)), int(np.sum(self.wall_overlaps(xy, walls) > 0))
+
+
+def minimise(packing: Packing, energy: HertzEnergy, force_tol: float = 1e-6, max_iter: int = 200000):
+    """Move the granules to the nearest minimum of the Hertz energy at fixed walls (in place).
+    Stops when no granule carries a net force above force_tol (N). Returns the largest net force."""
+    walls = (packing.x_left, packing.x_right, packing.y_top)
+    energy.update_pairs(packing.xy, skin=0.2 * packing.radii.min())
+    result = optimize.minimize(energy.energy_and_gradient, packing.xy.ravel(), args=(walls,),
+                               jac=True, method="L-BFGS-B",
+                               options={"maxiter": max_iter, "maxfun": 2 * max_iter,
+                                        "gtol": force_tol, "ftol": 0.0, "maxcor": 30})
+    packing.xy = result.x.reshape(-1, 2)
+    _, grad = energy.energy_and_gradient(result.x, walls)
+    return float(np.abs(grad).max())
+
+
+def pressure(packing: Packing, energy: HertzEnergy, depth: float = STRESS_DEPTH):
+    """(P0, sigma_xx, sigma_yy) from the wall forces, SPEC section 3 (compressive stresses > 0)."""
+    F = energy.wall_forces(packing.xy, (packing.x_left, packing.x_right, packing.y_top))
+    sigma_xx = 0.5 * (F[0] + F[1]) / (packing.y_top * depth)
+    sigma_yy = 0.5 * (F[2] + F[3]) / (packing.length * depth)
+    return 0.5 * (sigma_xx + sigma_yy), sigma_xx, sigma_yy
+
+
+def jam(packing: Packing, material: Material, P0: float, rel_tol: float = 0.005, log=print):
+    """Compress (top and left walls inward, granules carried affinely, then relaxed) until the
+    relaxed packing carries P0 within rel_tol. Returns the jammed Packing and a report dict."""
+    if not P0 > 0:
+        raise ValueError(f"P0 must be > 0 Pa, got {P0}")
+    energy = HertzEnergy(packing.radii, material)
+    force_tol = 1e-7 * P0 * STRESS_DEPTH**2  # a small fraction of a typical contact force P0 D^2
+    minimise(packing, energy, force_tol)
+    base, P_base = packing, pressure(packing, energy)[0]
+    lam_hi, P_hi = None, None  # a compression of base that overshoots P0
+    strain = 0.005  # search step: 0.5% strain goes from A_f ~0.81 to jamming in a few steps
+    while P_base > P0 * (1 + rel_tol):  # a dense fill is jammed already: let the walls out first
+        lam_hi, P_hi = 1 / 1.005, P_base
+        base = base.scaled(1.005)
+        minimise(base, energy, force_tol)
+        P_base = pressure(base, energy)[0]
+        log(f"jam: A_f {base.area_fraction:.6f}  P {P_base:.5g} Pa (walls let out)")
+    for _ in range(400):
+        if abs(P_base / P0 - 1) <= rel_tol:
+            break
+        unjammed = P_base < 1e-6 * P0  # below that, overlaps are round-off of a loose packing
+        if lam_hi is not None and 1 - lam_hi < 1e-9:
+            # P jumps across the bracket: the overshooting state lies on another branch (jamming
+            # depends on the path). Forget it and compress this base again, more gently.
+            lam_hi, strain = None, 0.1 * strain
+        if lam_hi is None:
+            lam = 1 - (strain if unjammed else 0.1 * strain)
+        elif unjammed:
+            lam = 0.5 * (1 + lam_hi)  # P is zero up to jamming: bisect
+        else:  # P^(2/3) is nearly linear in the strain for Hertz contacts: secant on it
+            g_base, g_hi = P_base ** (2 / 3), P_hi ** (2 / 3)
+            lam = 1 + (P0 ** (2 / 3) - g_base) * (lam_hi - 1) / (g_hi - g_base)
+        trial = base.scaled(lam)
+        minimise(trial, energy, force_tol)
+        P = pressure(trial, energy)[0]
+        log(f"jam: A_f {trial.area_fraction:.6f}  P {P:.5g} Pa (target {P0:.5g})")
+        if P > P0 * (1 + rel_tol):
+            lam_hi, P_hi = lam, P
+        else:
+            base, P_base = trial, P
+            lam_hi = None if lam_hi is None else lam_hi / lam
+    else:
+        raise RuntimeError(f"jamming did not reach P0 = {P0} Pa within {rel_tol:.1%}")
+    residual = minimise(base, energy, force_tol)
+    P, sxx, syy = pressure(base, energy)
+    n_pair, n_wall = energy.contact_count(base.xy, (base.x_left, base.x_right, base.y_top))
+    return base, {"P0": P, "sigma_xx": sxx, "sigma_yy": syy, "area_fraction": base.area_fraction,
+                  "contacts": n_pair, "wall_contacts": n_wall, "residual_force": residual,
+                  "length": base.length, "width": base.y_top}

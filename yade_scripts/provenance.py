@@ -1,0 +1,73 @@
+"""Provenance and safe files: code hashes, versions, atomic writes. Plain Python (no YADE needed)."""
+
+import hashlib
+import json
+import os
+import subprocess
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Sources that decide what a jammed state is; a change to any of them invalidates cached states.
+STATE_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brass260.json",
+                 "contact_law/brake.py", "yade_scripts/laws.py", "yade_scripts/packing.py",
+                 "yade_scripts/scene.py", "yade_scripts/jam.py")
+PLUGIN_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brass260.json")
+
+
+def sources_hash(paths) -> str:
+    digest = hashlib.sha256()
+    for rel in paths:
+        digest.update(rel.encode())
+        digest.update((ROOT / rel).read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def file_sha256(path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def git_revision() -> str:
+    try:
+        rev = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=ROOT, capture_output=True,
+                             text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+                               capture_output=True, text=True, check=True).stdout.strip()
+        return rev + ("-dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def versions() -> dict:
+    """YADE version (when inside YADE), plugin source hash and git revision."""
+    try:
+        from yade import config
+        yade_version = config.version
+    except ImportError:
+        yade_version = None
+    return {"yade": yade_version, "plugin": sources_hash(PLUGIN_SOURCES), "git": git_revision()}
+
+
+def atomic_write_text(path, text: str):
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def atomic_write_json(path, data):
+    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=True, default=float) + "\n")
+
+
+def format_si(value: float) -> str:
+    """Compact number for keys: 1e-07, 102000 -> '1e-07', '102000'."""
+    return f"{value:g}"

@@ -1,0 +1,103 @@
+"""The channel as a YADE scene: four brass box walls (the left one the piston) and the granules.
+
+Runs inside YADE. Body ids: walls first (LEFT, RIGHT, BOTTOM, TOP), then the granules in the order
+of the packing. Granules move in the x-y plane without rotating (frictionless contacts exert no
+torque on spheres, so blocking rotations changes nothing but the cost).
+"""
+
+import numpy as np
+from yade import Vector3, utils, wrapper
+
+from yade_scripts.laws import brass, brake_law, contact_engines
+
+LEFT, RIGHT, BOTTOM, TOP = 0, 1, 2, 3
+WALLS = (LEFT, RIGHT, BOTTOM, TOP)
+FIRST_GRANULE = 4
+
+O = wrapper.Omega()
+
+
+def build(packing, elastic=True, damping=0.0):
+    """A fresh scene holding `packing` (yade_scripts.packing.Packing) with the given law."""
+    O.reset()
+    mat = brass()
+    O.materials.append(mat)
+    r_max = float(packing.radii.max())
+    t = 2 * r_max  # wall thickness: only the face matters
+    depth = 2 * r_max  # extent in z, beyond every granule
+    x_l, x_r, y_t = packing.x_left, packing.x_right, packing.y_top
+    # bottom and top reach far to the left: the piston moves right, and they must stay under it
+    span_x0, span_x1 = x_l - 0.5 * (x_r - x_l) - t, x_r + t
+    boxes = [
+        (Vector3(x_l - t / 2, y_t / 2, 0), Vector3(t / 2, 0.5 * y_t - 1e-9, depth)),  # piston
+        (Vector3(x_r + t / 2, y_t / 2, 0), Vector3(t / 2, 0.5 * y_t - 1e-9, depth)),
+        (Vector3((span_x0 + span_x1) / 2, -t / 2, 0), Vector3((span_x1 - span_x0) / 2, t / 2, depth)),
+        (Vector3((span_x0 + span_x1) / 2, y_t + t / 2, 0), Vector3((span_x1 - span_x0) / 2, t / 2, depth)),
+    ]
+    for center, extents in boxes:
+        O.bodies.append(utils.box(center, extents, material=mat, fixed=True))
+    for (x, y), r in zip(packing.xy, packing.radii):
+        body = utils.sphere(Vector3(float(x), float(y), 0.0), float(r), material=mat)
+        body.state.blockedDOFs = "zXYZ"
+        O.bodies.append(body)
+    O.engines = contact_engines(elastic=elastic) + [
+        wrapper.NewtonIntegrator(damping=damping, gravity=(0, 0, 0), label="newton")]
+    return mat
+
+
+def newton():
+    for engine in O.engines:
+        if isinstance(engine, wrapper.NewtonIntegrator):
+            return engine
+    raise LookupError("the scene has no NewtonIntegrator")
+
+
+def granule_arrays():
+    """Positions (n, 2), velocities (n, 2), masses (n,) and radii (n,) of the granules."""
+    bodies = [O.bodies[i] for i in range(FIRST_GRANULE, len(O.bodies))]
+    pos = np.array([tuple(b.state.pos)[:2] for b in bodies])
+    vel = np.array([tuple(b.state.vel)[:2] for b in bodies])
+    mass = np.array([b.state.mass for b in bodies])
+    radius = np.array([b.shape.radius for b in bodies])
+    return pos, vel, mass, radius
+
+
+def wall_faces():
+    """Inner face positions: x of the left and right walls, y of the bottom and top walls."""
+    faces = []
+    for wall, axis, side in ((LEFT, 0, +1), (RIGHT, 0, -1), (BOTTOM, 1, +1), (TOP, 1, -1)):
+        body = O.bodies[wall]
+        faces.append(body.state.pos[axis] + side * body.shape.extents[axis])
+    return faces
+
+
+def wall_stress(depth):
+    """(P0, sigma_xx, sigma_yy) from the wall forces of the last step (SPEC section 3)."""
+    x_l, x_r, y_b, y_t = wall_faces()
+    F = [abs(O.forces.f(w)[axis]) for w, axis in ((LEFT, 0), (RIGHT, 0), (BOTTOM, 1), (TOP, 1))]
+    sigma_xx = 0.5 * (F[0] + F[1]) / ((y_t - y_b) * depth)
+    sigma_yy = 0.5 * (F[2] + F[3]) / ((x_r - x_l) * depth)
+    return 0.5 * (sigma_xx + sigma_yy), sigma_xx, sigma_yy
+
+
+def kinetic_energy():
+    _, vel, mass, _ = granule_arrays()
+    return float(0.5 * np.sum(mass * np.sum(vel**2, axis=1)))
+
+
+def critical_time_step():
+    """2 sqrt(m / K) minimised over granules, K the sum of their contact stiffnesses now (the
+    leapfrog limit of a granule on its springs; the stiffest contacts of a shock come later)."""
+    K = np.zeros(len(O.bodies))
+    c = brake_law().contactArrays()
+    if not c["kn"]:  # contacts are made by the first step
+        O.dt, saved = 1e-9, O.dt
+        O.step()
+        O.dt = saved
+        c = brake_law().contactArrays()
+    np.add.at(K, np.asarray(c["id1"], dtype=int), c["kn"])
+    np.add.at(K, np.asarray(c["id2"], dtype=int), c["kn"])
+    _, _, mass, _ = granule_arrays()
+    K = K[FIRST_GRANULE:]
+    loaded = K > 0
+    return float(np.min(2 * np.sqrt(mass[loaded] / K[loaded]))) if loaded.any() else float("inf")
