@@ -111,11 +111,12 @@ public:
 	boost::python::dict contactArrays() const;
 	FUNCTOR2D(ScGeom, BrakePhys);
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_PY(Law2_ScGeom_BrakePhys_Brake,LawFunctor,"Brake's elastoplastic normal contact law, frictionless: virgin loading $F_L$ past $d_{max}$, elastic unloading and reloading on $F_U$ below it, no force below $d_R$; the interaction is removed when the bodies separate. With :yref:`elastic<Law2_ScGeom_BrakePhys_Brake.elastic>` the same contacts follow Hertz's law and their history is left untouched, so a packing jammed elastically starts virgin when the switch is turned off. Forces act along the contact normal only, so spheres get no torque.",
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(Law2_ScGeom_BrakePhys_Brake,LawFunctor,"Brake's elastoplastic normal contact law, frictionless: virgin loading $F_L$ past $d_{max}$, elastic unloading and reloading on $F_U$ below it, no force below $d_R$; the interaction is removed when the bodies separate. With :yref:`elastic<Law2_ScGeom_BrakePhys_Brake.elastic>` the same contacts follow Hertz's law and their history is left untouched, so a packing jammed elastically starts virgin when the switch is turned off. Forces act along the contact normal only, so spheres get no torque.",
 		((bool,elastic,false,,"Use the elastic Hertz law $F_H$ instead of Brake's law (the history is neither used nor advanced)."))
 		((OpenMPAccumulator<Real>,plasticDissipation,,,"Total plastic energy dissipated by all contacts since the start (or since :yref:`initPlasticDissipation<Law2_ScGeom_BrakePhys_Brake.initPlasticDissipation>`), including contacts since removed [J]. Also added to O.energy['plastDissip'] when O.trackEnergy is on."))
 		((int,plastDissipIx,-1,(Attr::hidden|Attr::noSave),"Index of plastic dissipation in O.energy"))
 		,
+		/*ctor*/,
 		.def("elasticEnergy",&Law2_ScGeom_BrakePhys_Brake::elasticEnergy,"Elastic energy stored in all :yref:`BrakePhys` contacts [J].")
 		.def("plasticEnergy",&Law2_ScGeom_BrakePhys_Brake::plasticEnergy,"Sum of :yref:`BrakePhys.E_p` over the contacts that exist now [J].")
 		.def("totalPlasticDissipation",&Law2_ScGeom_BrakePhys_Brake::getPlasticDissipation,"Value of :yref:`plasticDissipation<Law2_ScGeom_BrakePhys_Brake.plasticDissipation>` [J].")

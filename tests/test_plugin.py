@@ -37,7 +37,9 @@ def test_prescribed_history_gives_the_numpy_forces(yade_results, elastic):
     pair = Pair.of(BRASS, R_SMALL, R_SMALL)
     d, F = rec["d"], rec["F"]
     # the path loads, unloads, reloads, separates and touches again
-    assert d.max() > 30 * pair.d_y and (d == 0).any() and (d[np.argmax(d == 0):] > 0).any()
+    start = np.argmax(d > 0)
+    separation = start + np.argmax(d[start:] == 0)
+    assert d.max() > 30 * pair.d_y and separation > start and (d[separation:] > 0).any()
     F_ref = pair.force(d, elastic=elastic)
     assert np.max(np.abs(F - F_ref)) <= 1e-9 * np.max(F_ref)
     loaded = F_ref > 1e-3 * F_ref.max()
@@ -46,11 +48,11 @@ def test_prescribed_history_gives_the_numpy_forces(yade_results, elastic):
         assert np.all(rec["d_max"] == 0) and rec["plastic_dissipation"] == 0
         return
     # history and dissipation: E_p of the first contact (before separation) against quadrature
-    first = slice(0, np.argmax(d == 0))
+    first = slice(0, separation)
     d_max = d[first].max()
     assert rec["d_max"][first][-1] == pytest.approx(d_max, rel=1e-15)
     assert rec["E_p"][first][-1] == pytest.approx(pair.plastic_energy(d_max), rel=1e-6)
-    second = slice(np.argmax(d == 0), None)
+    second = slice(separation, None)
     E_p_second = pair.plastic_energy(d[second].max())
     assert rec["plastic_dissipation"] == pytest.approx(pair.plastic_energy(d_max) + E_p_second, rel=1e-6)
     # the stiffness that sizes the time step: Hertz at max(d, d_max)
@@ -76,8 +78,11 @@ def test_elastic_switch_returns_the_impact_speed(yade_results, wall):
 def test_brake_restitution_is_below_one_and_falls_with_impact_speed(yade_results, wall):
     runs = sorted(collisions(yade_results, elastic=False, wall=wall), key=lambda r: r["v"])
     e = np.array([r["restitution"] for r in runs])
-    assert np.all((e > 0) & (e < 1))
-    assert np.all(np.diff(e) < 0)
+    dissipated = np.array([r["E_p_contact"] > 0 for r in runs])
+    # a slow impact stays on the Hertz part of the virgin curve (F_L = F_H up to ~2.3 d_y): e = 1
+    assert np.allclose(e[~dissipated], 1.0, atol=1e-6)
+    assert dissipated.sum() >= 4 and np.all((e[dissipated] > 0) & (e[dissipated] < 1))
+    assert np.all(np.diff(e) <= 1e-9) and np.all(np.diff(e[dissipated]) < 0)
     assert e[-1] < 0.6  # a 70 m/s impact dissipates most of its energy
 
 

@@ -20,10 +20,10 @@ O = wrapper.Omega()
 R_SMALL, R_BIG = 0.01, 0.02
 
 
-def new_scene(dt, elastic=False, hertzian_walls=True, integrate=True):
+def new_scene(dt, elastic=False, hertzian_walls=True):
     O.reset()
-    O.engines = contact_engines(elastic=elastic, hertzian_walls=hertzian_walls) + (
-        [wrapper.NewtonIntegrator(damping=0.0, gravity=(0, 0, 0))] if integrate else [])
+    O.engines = contact_engines(elastic=elastic, hertzian_walls=hertzian_walls) + [
+        wrapper.NewtonIntegrator(damping=0.0, gravity=(0, 0, 0))]
     O.dt = dt
     mat = brass()
     O.materials.append(mat)
@@ -60,9 +60,12 @@ def pair_constants():
         for name, (r1, r2) in {"small-small": (R_SMALL, R_SMALL), "small-big": (R_SMALL, R_BIG),
                                "big-big": (R_BIG, R_BIG), "small-wall": (R_SMALL, None),
                                "big-wall": (R_BIG, None)}.items():
-            mat = new_scene(1e-9, hertzian_walls=hertzian, integrate=False)
+            mat = new_scene(1e-9, hertzian_walls=hertzian)
             a = add_sphere(0.0, r1, mat)
             b = add_sphere(r1 + r2 - overlap, r2, mat) if r2 else add_wall(r1 - overlap, mat, side=+1)
+            O.bodies[a].state.blockedDOFs = "xyzXYZ"
+            if r2:
+                O.bodies[b].state.blockedDOFs = "xyzXYZ"
             O.step()
             phys = phys_of(a, b)
             entry = {f: getattr(phys, f) for f in PHYS_FIELDS}

@@ -1,0 +1,1 @@
+"""Analysis of recorded runs: front profiles and speeds, energies, contacts, bounds, figures."""

@@ -1,0 +1,34 @@
+"""Wave-speed bounds from the contact network (SPEC section 4).
+
+Liao-Chan stiffness of a packing: C_xxxx = 1/V sum_p sum_c K l^2/2 n_x^4 over the contacts c of each
+granule p (l the centre distance, n the contact normal); with rho_avg the mass over the same V,
+c^2 = C_xxxx / rho_avg = sum_p sum_c K l^2 n_x^4 / 2 / M. Each contact appears once for each of its
+two granules, so c^2 = sum_contacts K l^2 n_x^4 / M. With K = K_max it bounds the front speed; with
+each contact's stiffness at confinement it predicts the sound speed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from contact_law import Pair
+
+
+def liao_chan_speed(K, l, n_x, total_mass):
+    """c = sqrt(sum_contacts K l^2 n_x^4 / M) for granule-granule contacts (m/s)."""
+    K, l, n_x = (np.asarray(a, dtype=float) for a in (K, l, n_x))
+    return math.sqrt(np.sum(K * l**2 * n_x**4) / total_mass)
+
+
+def chain_speed_1d(K, D, density):
+    """V_max,1D = sqrt(6 K / (pi D rho)) of a chain of equal spheres of diameter D."""
+    return math.sqrt(6.0 * K / (math.pi * D * density))
+
+
+def k_max(pair: Pair, d=None):
+    """Slope of the virgin curve deep in full plastic flow, where F_L ~ d^(n/2) is nearly linear;
+    evaluated at d (default 10 d_p). For the elastic law use pair.hertz_stiffness instead."""
+    d = 10 * pair.d_p if d is None else d
+    return float(pair.loading_stiffness(d))
