@@ -59,9 +59,12 @@ def test_jammed_state_carries_P0_at_rest_near_hydrostatic(impacts, law):
     assert final["KE"] <= 1e-8
     assert 0.85 < final["stress_ratio"] < 1.15
     assert 3.0 < final["coordination"] < 4.5  # frictionless discs jam near isostaticity (4)
-    if law == "brake":  # at 100 kPa some contacts carry more than their yield force
-        assert 0 < report["elastic"]["over_yield_fraction"] < 0.5
-        assert 0 < final["yielded_fraction"] < 0.5
+    if law == "brake":
+        # at 100 kPa a typical contact carries ~P0 D^2 = 160 N against F_y = 32-129 N between
+        # granules: many, but not all, contacts are past yield before the switch, and stay so
+        over = report["elastic"]["over_yield_fraction"]
+        assert 0.05 < over < 0.95
+        assert final["yielded_fraction"] >= 0.9 * over
 
 
 @pytest.mark.parametrize("law", ["hertz", "brake"])
@@ -135,13 +138,13 @@ def test_blow_up_detector_fires_for_a_large_step_and_is_silent_at_1e_7(impacts, 
     proc = run(["--law", "brake", "--P0", P0, "--u_p", 70, "--dt", 1e-5, "--far_zone", 0.1], workdir,
                check=False)
     assert proc.returncode == 2, proc.stdout[-2000:] + proc.stderr[-2000:]
-    assert "time step" in proc.stderr or "piston speed" in proc.stderr
+    assert "run: blown up:" in proc.stderr and "lower dt" in proc.stderr
 
 
 @pytest.mark.parametrize("args, message", [
     (["--P0", -5], "P0 must be"), (["--P0", 0], "P0 must be"), (["--u_p", 0], "u_p must be"),
     (["--u_p", 200], "u_p must be"), (["--width", 0.05], "too small"), (["--law", "foo"], "unknown law"),
-    (["--dt", 1e-3], "unstable time step")])
+    (["--dt", 2e-4, "--record_interval", 2e-4], "unstable time step")])
 def test_bad_input_is_refused_with_a_clear_error(impacts, workdir, tmp_path, args, message):
     states = workdir if args[0] == "--dt" else tmp_path  # --dt needs the cached state to judge
     proc = run(["--law", "brake", "--P0", P0, *args], states, check=False)

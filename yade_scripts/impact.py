@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from yade import wrapper
 
+from contact_law import Material, Pair
 from yade_scripts import scene
 from yade_scripts.jam import JamParams, load_state
 from yade_scripts.laws import brake_law
@@ -59,6 +60,7 @@ class Recorder:
     def __init__(self, u_p):
         self.u_p = u_p
         self.W = 0.0
+        self.t0, self.iter0 = O.time, O.iter  # the moment of impact
         law = brake_law()
         self.law = law
         _, _, self.mass, self.radius = scene.granule_arrays()
@@ -92,7 +94,7 @@ class Recorder:
         limit = 0.5 * np.minimum(self.body_radius[np.asarray(c["id1"], dtype=int)],
                                  self.body_radius[np.asarray(c["id2"], dtype=int)])  # quarter diameter
         ke = float(0.5 * np.sum(self.mass * np.sum(vel**2, axis=1)))
-        row = {"t": O.time, "step": O.iter, "x_piston": scene.wall_faces()[0],
+        row = {"t": O.time - self.t0, "step": O.iter - self.iter0, "x_piston": scene.wall_faces()[0],
                "F_piston": -O.forces.f(scene.LEFT)[0], "W": self.W, "KE": ke,
                "U": self.law.elasticEnergy(), "E_p": self.law.totalPlasticDissipation() - self.E_p0,
                "n_contacts": len(d), "n_new": int(np.sum(~np.isin(self.pair_keys(c), self.initial_keys))),
@@ -121,13 +123,28 @@ class Recorder:
         tmp.replace(path)
 
 
+def collision_time(u_p):
+    """Hertz contact duration of the two smallest granules meeting at u_p,
+    t_c = 2.87 (m*^2 / (R* E*^2 u_p))^(1/5): the shortest event of the shock a step must resolve."""
+    _, _, mass, radius = scene.granule_arrays()
+    i = int(np.argmin(radius))
+    pair = Pair.of(Material.brass260(), radius[i], radius[i])
+    m_star = mass[i] / 2
+    return 2.87 * (m_star**2 / (pair.R_star * pair.E_star**2 * u_p)) ** 0.2
+
+
 def blow_up_cause(params, reason):
     dt_crit = scene.critical_time_step()
+    t_c = collision_time(params.u_p)
     if params.dt >= dt_crit:
         return (f"{reason}: the time step dt = {params.dt:g} s is above the critical step "
                 f"{dt_crit:.3g} s of the contacts now; lower dt")
-    return (f"{reason}: dt = {params.dt:g} s is below the critical step {dt_crit:.3g} s, so the "
-            f"piston speed u_p = {params.u_p:g} m/s is likely too strong for the model or the step")
+    if params.dt > t_c / 20:
+        return (f"{reason}: the time step dt = {params.dt:g} s cannot resolve a collision at "
+                f"u_p = {params.u_p:g} m/s (Hertz contact time {t_c:.3g} s, wants dt < {t_c / 20:.2g} s); "
+                f"lower dt")
+    return (f"{reason}: dt = {params.dt:g} s resolves collisions at u_p (contact time {t_c:.3g} s), so "
+            f"the piston speed u_p = {params.u_p:g} m/s is likely too strong for the model")
 
 
 def run(state_dir, params: ImpactParams, out_dir, log=print):
@@ -145,7 +162,6 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
     newton = scene.newton()
     newton.damping = 0.0
     O.dt = params.dt
-    O.iter, O.time = 0, 0.0
     piston = O.bodies[scene.LEFT]
     piston.state.vel = (params.u_p, 0, 0)
     recorder = Recorder(params.u_p)
@@ -174,10 +190,10 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
             moving = vel[:, 0] > params.v_front
             if np.any(pos[moving, 0] > x_right - params.far_zone):
                 reason = f"front reached {params.far_zone:g} m from the right wall"
-            elif O.time >= params.t_max:
+            elif row["t"] >= params.t_max:
                 reason = f"time limit t_max = {params.t_max:g} s"
             if len(recorder.columns["t"]) % 20 == 0:
-                log(f"impact: t {O.time:.4g} s, step {O.iter}, W {row['W']:.4g} J, "
+                log(f"impact: t {row['t']:.4g} s, step {row['step']}, W {row['W']:.4g} J, "
                     f"balance {err:+.2e}, front zone max v_x {vel[:, 0].max():.3g} m/s")
     except BlowUp as error:
         status, reason = "blown-up", str(error)
@@ -186,8 +202,8 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
     last = {k: v[-1] for k, v in recorder.columns.items()}
     summary = {"key": out_dir.name, "status": status, "stop_reason": reason, "law": law,
                "P0_target": manifest["params"]["P0"], "P0": manifest["report"]["P0"],
-               "u_p": params.u_p, "dt": params.dt, "steps": int(O.iter), "t_end": O.time,
-               "wall_time_s": wall, "steps_per_s": O.iter / wall if wall > 0 else None,
+               "u_p": params.u_p, "dt": params.dt, "steps": int(last["step"]), "t_end": last["t"],
+               "wall_time_s": wall, "steps_per_s": last["step"] / wall if wall > 0 else None,
                "recorder_share": recorder.seconds / wall if wall > 0 else None,
                "W": last["W"], "balance_error": recorder.balance_error(last),
                "E_p": last["E_p"], "n_new": last["n_new"], "max_overlap_ratio": last["max_overlap_ratio"],
