@@ -1,8 +1,12 @@
-# Shocks in jammed ductile granular media with YADE: set-up, plugin, tests.
-#   make setup      Debian packages, YADE 2025.2.0 (cached outside the clone), the contact-law plugin, bin/yade
+# Shocks in jammed ductile granular media with YADE: set-up, plugin, campaigns, tests.
+#   make campaign   the default campaign (campaigns/default.toml): runs, summary, figures, report
+#   make campaign CAMPAIGN=paper      the study's full grid; any campaigns/NAME.toml works
 #   make test       the test suite (runs make setup first)
+#   make setup      Debian packages, YADE 2025.2.0 (cached outside the clone), the contact-law plugin, bin/yade
 #   make plugin     rebuild only the contact-law plugin (seconds)
-# Variables: YADE_CACHE (where YADE is built, default ~/.cache/brake-shock), JOBS (build jobs).
+#   make progress   runs done, running and left of CAMPAIGN
+# Variables: CAMPAIGN (default: default), JOBS (parallel runs, default: cores), YADE_CACHE (where
+# YADE is built, default ~/.cache/brake-shock).
 
 SHELL        := /bin/bash
 PYTHON       := /usr/bin/python3
@@ -20,8 +24,12 @@ PREFIX       := $(BUILD)/yade-prefix
 PLUGIN       := $(PREFIX)/$(YADE_LIBDIR)/brake/libBrake.so
 DEFAULTS_HPP := $(BUILD)/include/BrakeDefaults.hpp
 PYTEST_ARGS  ?=
+CAMPAIGN     ?= default
+JOBS         ?= $(shell nproc)
+YADE         := $(TOP)/bin/yade
+RESULTS      := results/$(CAMPAIGN)
 
-.PHONY: setup deps yade plugin test clean
+.PHONY: setup deps yade plugin test clean campaign campaign-runs progress
 .DELETE_ON_ERROR:
 
 setup: deps yade plugin bin/yade bin/yade-batch
@@ -56,8 +64,24 @@ bin/yade bin/yade-batch: setup/launcher.sh.in Makefile
 	     -e 's|@PROGRAM@|$(YADE_INSTALL)/bin/yade-$(YADE_VERSION)$(if $(findstring batch,$@),-batch)|' \
 	     -e 's|@VERSION@|$(YADE_VERSION)|' $< > $@.tmp && chmod +x $@.tmp && mv $@.tmp $@
 
+# A campaign: expand the grid into make rules, run what is unfinished (in parallel, resumable:
+# finished runs are kept, interrupted ones rerun), then the analysis, figures and report.
+campaign: setup
+	@$(PYTHON) -m campaigns.grid make $(CAMPAIGN) > /dev/null
+	@$(MAKE) --no-print-directory -j$(JOBS) -f Makefile -f build/campaigns/$(CAMPAIGN).mk campaign-runs
+	@$(PYTHON) -m postprocess all $(CAMPAIGN)
+
+.SECONDEXPANSION:
+campaign-runs: $$(CAMPAIGN_RUNS)
+
+progress:
+	@$(PYTHON) -m campaigns.grid progress $(CAMPAIGN) --line
+
 test: setup
 	$(PYTHON) -m pytest tests $(PYTEST_ARGS)
 
 clean:
 	rm -rf $(BUILD) bin
+
+# a finished state or run is never deleted by make, whatever happens downstream
+.SECONDARY:

@@ -32,3 +32,20 @@ def k_max(pair: Pair, d=None):
     evaluated at d (default 10 d_p). For the elastic law use pair.hertz_stiffness instead."""
     d = 10 * pair.d_p if d is None else d
     return float(pair.loading_stiffness(d))
+
+
+def network_speeds(network, material, first_granule=4):
+    """(sound speed, upper bound) of a jammed state's contact network (states/KEY/network.npz):
+    Liao-Chan with each contact's stiffness at confinement (BrakePhys.kn: the elastic, unloading
+    stiffness), and with K_max of each contact's pair type."""
+    n = dict(network)
+    id1, id2 = n["contact_id1"].astype(int), n["contact_id2"].astype(int)
+    between = (id1 >= first_granule) & (id2 >= first_granule)
+    i, j = id1[between] - first_granule, id2[between] - first_granule
+    r = n["radius"]
+    l = r[i] + r[j] - n["contact_d"][between]
+    n_x = n["contact_nx"][between]
+    M = float(np.sum(n["mass"]))
+    c_sound = liao_chan_speed(n["contact_kn"][between], l, n_x, M)
+    K_max = np.array([k_max(Pair.of(material, a, b)) for a, b in zip(r[i], r[j])])
+    return c_sound, liao_chan_speed(K_max, l, n_x, M)

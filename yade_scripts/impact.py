@@ -9,7 +9,6 @@ off). Output: one directory with params.json, series.npz, log.txt and summary.js
 """
 
 import dataclasses
-import math
 import time
 from pathlib import Path
 
@@ -18,47 +17,24 @@ from yade import wrapper
 
 from contact_law import Material, Pair
 from yade_scripts import scene
-from yade_scripts.jam import JamParams, load_state
+from yade_scripts.jam import load_state
+from yade_scripts.params import ImpactParams
 from yade_scripts.laws import brake_law
 from yade_scripts.provenance import atomic_write_json, versions
 
 O = wrapper.Omega()
-#: Largest piston speed for which the law is meaningful (overlaps below a quarter diameter), SPEC 2.
-U_P_MAX = 150.0
 
 
 class BlowUp(RuntimeError):
     """The integration failed; the message names the likely cause."""
 
 
-@dataclasses.dataclass(frozen=True)
-class ImpactParams:
-    u_p: float  # m/s
-    dt: float = 1e-7  # s
-    record_interval: float = 1e-5  # s
-    t_max: float = 0.05  # s
-    v_front: float = 0.005  # m/s, front threshold used by the stop rule
-    far_zone: float = 0.2  # m, the run stops when the front gets this close to the right wall
-    energy_tol: float = 0.05  # relative imbalance of W = dKE + dU + dE_p that counts as a blow-up
-
-    def __post_init__(self):
-        if not (math.isfinite(self.u_p) and 0 < self.u_p <= U_P_MAX):
-            raise ValueError(f"u_p must be in (0, {U_P_MAX:g}] m/s (the law is meaningful while "
-                             f"overlaps stay below a quarter diameter), got {self.u_p!r}")
-        if not (math.isfinite(self.dt) and self.dt > 0):
-            raise ValueError(f"dt must be a positive time step in s, got {self.dt!r}")
-        if not (self.record_interval >= self.dt and self.t_max > self.dt):
-            raise ValueError("need record_interval >= dt and t_max > dt")
-
-    def key(self, state_key: str) -> str:
-        return f"{state_key}~u_p={self.u_p:g}mps~dt={self.dt:g}"
-
-
 class Recorder:
     """Frames of the granules and the scalars of the scene; W summed each step by `accumulate`."""
 
-    def __init__(self, u_p):
+    def __init__(self, u_p, max_overlap_fraction):
         self.u_p = u_p
+        self.max_overlap_fraction = max_overlap_fraction
         self.W = 0.0
         self.t0, self.iter0 = O.time, O.iter  # the moment of impact
         law = brake_law()
@@ -74,6 +50,7 @@ class Recorder:
         self.columns = {k: [] for k in ("t", "step", "x_piston", "F_piston", "W", "KE", "U", "E_p",
                                         "n_contacts", "n_new", "n_yielded", "max_overlap_ratio")}
         self.frames = {k: [] for k in ("x", "y", "vx", "vy")}
+        self.snapshots = {k: [] for k in ("frame", "id1", "id2", "F")}  # force chains, every 10th record
         self.seconds = 0.0
         body_radius = np.full(self.n_bodies, np.inf)
         body_radius[scene.FIRST_GRANULE:] = self.radius
@@ -81,6 +58,14 @@ class Recorder:
 
     def pair_keys(self, c):
         return np.asarray(c["id1"], dtype=np.int64) * self.n_bodies + np.asarray(c["id2"], dtype=np.int64)
+
+    def overlap_limit(self, id1, id2):
+        """The largest meaningful overlap, a fraction (overlap_limit, SPEC: a quarter) of the
+        contact's diameter: the pair's mean diameter R1 + R2 between granules, the granule's 2R
+        against a wall (walls have infinite radius here)."""
+        r1, r2 = self.body_radius[id1], self.body_radius[id2]
+        wall = np.isinf(r1) | np.isinf(r2)
+        return self.max_overlap_fraction * np.where(wall, 2 * np.minimum(r1, r2), r1 + r2)
 
     def accumulate(self):
         """Called every step between the interaction loop and the integrator."""
@@ -91,8 +76,7 @@ class Recorder:
         pos, vel, _, _ = scene.granule_arrays()
         c = self.law.contactArrays()
         d = np.asarray(c["d"])
-        limit = 0.5 * np.minimum(self.body_radius[np.asarray(c["id1"], dtype=int)],
-                                 self.body_radius[np.asarray(c["id2"], dtype=int)])  # quarter diameter
+        limit = self.overlap_limit(np.asarray(c["id1"], dtype=int), np.asarray(c["id2"], dtype=int))
         ke = float(0.5 * np.sum(self.mass * np.sum(vel**2, axis=1)))
         row = {"t": O.time - self.t0, "step": O.iter - self.iter0, "x_piston": scene.wall_faces()[0],
                "F_piston": -O.forces.f(scene.LEFT)[0], "W": self.W, "KE": ke,
@@ -104,6 +88,13 @@ class Recorder:
             self.columns[k].append(v)
         for k, v in (("x", pos[:, 0]), ("y", pos[:, 1]), ("vx", vel[:, 0]), ("vy", vel[:, 1])):
             self.frames[k].append(v.copy())
+        frame = len(self.columns["t"]) - 1
+        if frame % 10 == 0:
+            n = len(d)
+            self.snapshots["frame"].append(np.full(n, frame, dtype=np.int32))
+            self.snapshots["id1"].append(np.asarray(c["id1"], dtype=np.int32))
+            self.snapshots["id2"].append(np.asarray(c["id2"], dtype=np.int32))
+            self.snapshots["F"].append(np.asarray(c["F"], dtype=np.float32))
         self.seconds += time.perf_counter() - start
         return row, pos, vel
 
@@ -117,6 +108,8 @@ class Recorder:
         arrays.update({k: np.asarray(v) for k, v in self.frames.items()})
         arrays.update(mass=self.mass, radius=self.radius)
         arrays.update({f"impact_{k}": v for k, v in self.at_impact.items()})
+        arrays.update({f"snapshot_{k}": np.concatenate(v) if v else np.zeros(0)
+                       for k, v in self.snapshots.items()})
         arrays.update({k: np.asarray(v) for k, v in extra.items()})
         tmp = Path(str(path) + ".tmp.npz")
         np.savez_compressed(tmp, **arrays)
@@ -164,7 +157,7 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
     O.dt = params.dt
     piston = O.bodies[scene.LEFT]
     piston.state.vel = (params.u_p, 0, 0)
-    recorder = Recorder(params.u_p)
+    recorder = Recorder(params.u_p, params.overlap_limit)
     engines = list(O.engines)
     engines.insert(engines.index(newton),
                    wrapper.PyRunner(iterPeriod=1, command="_impact_recorder.accumulate()"))
@@ -183,7 +176,8 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
             if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
                 raise BlowUp(blow_up_cause(params, "non-finite positions or velocities"))
             if row["max_overlap_ratio"] > 1.0:
-                raise BlowUp(blow_up_cause(params, "an overlap exceeds a quarter diameter"))
+                raise BlowUp(blow_up_cause(params, f"an overlap exceeds {params.overlap_limit:g} of the "
+                                                   f"contact's diameter, where the law stops being meaningful"))
             err = recorder.balance_error(row)
             if abs(err) > params.energy_tol and row["W"] > 1e-3 * abs(recorder.U0) + 1e-9:
                 raise BlowUp(blow_up_cause(params, f"energy balance off by {err:.1%} of the piston work"))

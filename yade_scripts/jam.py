@@ -8,8 +8,6 @@ manifest of its parameters and code version; a state whose manifest does not mat
 does not match its checksum, is rebuilt, never used.
 """
 
-import dataclasses
-import hashlib
 import json
 import math
 import os
@@ -23,42 +21,11 @@ from contact_law import Material
 from yade_scripts import packing as pk
 from yade_scripts import scene
 from yade_scripts.laws import brake_law
+from yade_scripts.params import JamParams
 from yade_scripts.provenance import (STATE_SOURCES, atomic_write_json, file_sha256, sources_hash,
                                      versions)
 
 O = wrapper.Omega()
-LAWS = ("hertz", "brake")
-DEFAULT_CHANNEL = pk.Channel()
-
-
-@dataclasses.dataclass(frozen=True)
-class JamParams:
-    P0: float  # Pa
-    law: str = "brake"
-    channel: pk.Channel = DEFAULT_CHANNEL
-    ke_max: float = 1e-8  # J, kinetic energy at rest
-    damping: float = 0.7  # NewtonIntegrator (non-viscous) damping while relaxing
-    P_tol: float = 0.02  # relative tolerance on P0 measured in YADE
-
-    def __post_init__(self):
-        if not (isinstance(self.P0, (int, float)) and math.isfinite(self.P0) and self.P0 > 0):
-            raise ValueError(f"P0 must be a positive pressure in Pa, got {self.P0!r}")
-        if self.law not in LAWS:
-            raise ValueError(f"unknown law {self.law!r}: choose one of {', '.join(LAWS)}")
-
-    @property
-    def key(self) -> str:
-        ch = self.channel
-        key = (f"P0={self.P0 / 1e3:g}kPa~law={self.law}~seed={ch.seed}~N={ch.n_granules}"
-               f"~W={ch.width:g}m~L={ch.length:g}m")
-        rest = {k: v for k, v in dataclasses.asdict(ch).items()
-                if k not in ("seed", "n_granules", "width", "length")}
-        if rest != {k: getattr(DEFAULT_CHANNEL, k) for k in rest}:
-            key += "~ch=" + hashlib.sha256(json.dumps(rest, sort_keys=True).encode()).hexdigest()[:8]
-        return key
-
-    def as_dict(self) -> dict:
-        return dataclasses.asdict(self)
 
 
 def relax(ke_max, damping, log, max_steps=2_000_000, check_every=200, min_steps=1000):
@@ -89,11 +56,24 @@ def contact_report():
             "yielded_fraction": float(np.mean(c["yielded"])) if len(F) else 0.0}
 
 
+def save_network(path, **extra):
+    """Granules and contact network of the current scene (for force-chain figures and bounds)."""
+    pos, _, mass, radius = scene.granule_arrays()
+    c = brake_law().contactArrays()
+    arrays = {f"contact_{k}": np.asarray(v) for k, v in c.items()}
+    arrays.update(x=pos[:, 0], y=pos[:, 1], mass=mass, radius=radius, faces=np.asarray(scene.wall_faces()))
+    arrays.update(extra)
+    tmp = Path(str(path) + ".tmp.npz")
+    np.savez_compressed(tmp, **arrays)
+    tmp.replace(path)
+
+
 def build_state(params: JamParams, log=print) -> dict:
     """Fill, jam and relax in the current Omega; returns the report."""
     material = Material.brass260()
     t0 = time.time()
     fill = pk.random_fill(params.channel)
+    fill_xy = fill.xy.copy()  # the random fill, before jamming (figure 1)
     packed, numpy_report = pk.jam(fill, material, params.P0, log=log)
     t_min = time.time() - t0
     scene.build(packed, elastic=True)
@@ -115,6 +95,7 @@ def build_state(params: JamParams, log=print) -> dict:
     if abs(final["P0"] / params.P0 - 1) > params.P_tol:
         raise RuntimeError(f"jammed state carries {final['P0']:.5g} Pa, not P0 = {params.P0:.5g} Pa "
                            f"within {params.P_tol:.0%}")
+    report["fill_xy"] = fill_xy.tolist()
     report.update(P0=final["P0"], stress_ratio=final["stress_ratio"],
                   area_fraction=numpy_report["area_fraction"], n_granules=params.channel.n_granules,
                   wall_time_s=time.time() - t0, faces=scene.wall_faces())
@@ -146,6 +127,8 @@ def jammed_state(params: JamParams, states_dir="states", log=print) -> Path:
     directory.mkdir(parents=True, exist_ok=True)
     (directory / "manifest.json").unlink(missing_ok=True)
     report = build_state(params, log)
+    fill_xy = np.asarray(report.pop("fill_xy"))
+    save_network(directory / "network.npz", fill_x=fill_xy[:, 0], fill_y=fill_xy[:, 1])
     tmp = directory / f"state.{os.getpid()}.tmp.yade.gz"
     O.save(str(tmp))
     os.replace(tmp, directory / "state.yade.gz")

@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: Sources that decide what a jammed state is; a change to any of them invalidates cached states.
 STATE_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brass260.json",
                  "contact_law/brake.py", "yade_scripts/laws.py", "yade_scripts/packing.py",
-                 "yade_scripts/scene.py", "yade_scripts/jam.py")
+                 "yade_scripts/scene.py", "yade_scripts/jam.py", "yade_scripts/params.py")
 PLUGIN_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brass260.json")
 
 

@@ -14,12 +14,13 @@ import sys
 from pathlib import Path
 
 from yade_scripts import packing as pk
-from yade_scripts.impact import BlowUp, ImpactParams, run
-from yade_scripts.jam import JamParams, jammed_state
+from yade_scripts.impact import BlowUp, run
+from yade_scripts.jam import jammed_state
+from yade_scripts.params import ImpactParams, JamParams
 
 DEFAULTS = dict(P0=102e3, u_p=10.0, law="brake", seed=1, n_granules=1375, width=0.4, length=4.0,
                 d_small=0.02, d_big=0.04, big_fraction=2 / 3, dt=1e-7, record_interval=1e-5,
-                t_max=0.05, far_zone=0.2, states="states", runs="runs", jam_only=False)
+                t_max=0.05, far_zone=0.2, overlap_limit=0.25, states="states", runs="runs", jam_only=False)
 
 
 def parse(argv):
@@ -45,7 +46,8 @@ def main(argv):
                              n_granules=a.n_granules, big_fraction=a.big_fraction, seed=a.seed)
         jam_params = JamParams(P0=a.P0, law=a.law, channel=channel)
         impact_params = None if a.jam_only else ImpactParams(
-            u_p=a.u_p, dt=a.dt, record_interval=a.record_interval, t_max=a.t_max, far_zone=a.far_zone)
+            u_p=a.u_p, dt=a.dt, record_interval=a.record_interval, t_max=a.t_max, far_zone=a.far_zone,
+            overlap_limit=a.overlap_limit)
     except ValueError as error:  # before any work
         print(f"run: bad input: {error}", file=sys.stderr)
         return 1

@@ -7,7 +7,6 @@ The tests (tests/test_plugin.py) compare these numbers with the numpy law.
 """
 
 import json
-import math
 import os
 import sys
 import tempfile

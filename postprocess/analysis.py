@@ -1,0 +1,117 @@
+"""What one run measured (SPEC section 4), from its directory: params.json, summary.json, series.npz.
+
+Front speeds per threshold, v_s, Delta E_p,tot / W, the dynamic pressure on the piston, the rate of
+new contacts per front distance, and the yielded fraction at impact.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from postprocess.fronts import front_curves, front_speed
+from yade_scripts.packing import STRESS_DEPTH
+
+LOWEST_THRESHOLD = 0.005  # m/s (SPEC section 4)
+
+
+def thresholds(u_p):
+    """0.005 m/s and its decades below u_p/2, then u_p/2 (at 70 m/s: 0.005, 0.05, 0.5, 5, 35)."""
+    out, v = [], LOWEST_THRESHOLD
+    while v < u_p / 2:
+        out.append(v)
+        v *= 10
+    return out + [u_p / 2]
+
+
+@dataclass
+class RunData:
+    directory: Path
+
+    @cached_property
+    def params(self) -> dict:
+        return json.loads((self.directory / "params.json").read_text())
+
+    @cached_property
+    def summary(self) -> dict:
+        return json.loads((self.directory / "summary.json").read_text())
+
+    @cached_property
+    def series(self):
+        return np.load(self.directory / "series.npz")
+
+    @property
+    def u_p(self) -> float:
+        return float(self.params["impact"]["u_p"])
+
+    @property
+    def width(self) -> float:
+        return float(self.params["state"]["channel"]["width"])
+
+    @cached_property
+    def x_piston0(self) -> float:
+        return float(self.series["x_piston"][0])
+
+    @cached_property
+    def fit_window(self):
+        """Front positions used for the speed fits: past the piston's start-up (10% of the
+        length) and short of the far zone where the run stops."""
+        x_right = float(self.series["x_right"])
+        length = x_right - self.x_piston0
+        far = float(self.params["impact"]["far_zone"])
+        return self.x_piston0 + 0.1 * length, x_right - far
+
+    @cached_property
+    def thresholds(self):
+        return thresholds(self.u_p)
+
+    @cached_property
+    def fronts(self):
+        """x-t curves, (frames, thresholds)."""
+        s = self.series
+        return front_curves(s["t"], s["x"], s["vx"], self.x_piston0, float(s["x_right"]), self.thresholds)
+
+
+def dynamic_pressure(run: RunData) -> float:
+    """Mean traction on the piston, F_p / (w D), over the second half of the run (behind the front)."""
+    s = run.series
+    late = s["t"] >= 0.5 * s["t"][-1]
+    return float(np.mean(s["F_piston"][late]) / (run.width * STRESS_DEPTH))
+
+
+def new_contacts_per_distance(run: RunData) -> float:
+    """Slope of N_nc against the distance travelled by the lowest-threshold front (1/m)."""
+    s = run.series
+    x = run.fronts[:, 0] - run.x_piston0
+    lo, hi = run.fit_window
+    use = np.isfinite(x) & (x >= lo - run.x_piston0) & (x <= hi - run.x_piston0)
+    if use.sum() < 3:
+        return float("nan")
+    return float(np.polyfit(x[use], s["n_new"][use], 1)[0])
+
+
+def analyse(directory) -> dict:
+    """One summary row for a run directory."""
+    run = RunData(Path(directory))
+    s, summary = run.series, run.summary
+    lo, hi = run.fit_window
+    row = {"key": summary["key"], "law": summary["law"], "P0_target": summary["P0_target"],
+           "P0": summary["P0"], "u_p": run.u_p, "dt": summary["dt"], "status": summary["status"],
+           "stop_reason": summary["stop_reason"], "steps": summary["steps"],
+           "wall_time_s": summary["wall_time_s"], "t_end": summary["t_end"],
+           "yielded_fraction": summary["yielded_fraction_at_impact"],
+           "W": float(s["W"][-1]), "dEp_over_W": float(s["E_p"][-1] / s["W"][-1]) if s["W"][-1] > 0 else np.nan,
+           "balance_error": summary["balance_error"], "max_overlap_ratio": summary["max_overlap_ratio"],
+           "dynamic_pressure": dynamic_pressure(run), "N_nc_per_m": new_contacts_per_distance(run),
+           "N_nc": int(s["n_new"][-1])}
+    for j, threshold in enumerate(run.thresholds):
+        fit = front_speed(s["t"], run.fronts[:, j], lo, hi)
+        row[f"v_front@{threshold:g}"] = fit.speed
+        row[f"v_front_err@{threshold:g}"] = fit.stderr
+    fit = front_speed(s["t"], run.fronts[:, 0], lo, hi)
+    row.update(v_s=fit.speed, v_s_err=fit.stderr, v_s_points=fit.points)
+    return row

@@ -1,0 +1,47 @@
+"""Every run of a campaign -> results/NAME/summary.csv (one row per run, with the bounds of its state)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from campaigns.grid import Campaign
+from contact_law import Material
+from postprocess.analysis import analyse
+from postprocess.bounds import network_speeds
+from yade_scripts.provenance import ROOT, atomic_write_text
+
+
+def state_rows(campaign: Campaign, states_dir: Path) -> dict:
+    material = Material.brass260()
+    out = {}
+    for key in campaign.states:
+        directory = states_dir / key
+        manifest = json.loads((directory / "manifest.json").read_text())
+        c_sound, c_max = network_speeds(np.load(directory / "network.npz"), material)
+        report = manifest["report"]
+        out[key] = {"state": key, "c_sound": c_sound, "c_max": c_max,
+                    "over_yield_fraction": report["elastic"]["over_yield_fraction"],
+                    "stress_ratio": report["stress_ratio"], "area_fraction": report["area_fraction"],
+                    "coordination": report["elastic"]["coordination"],
+                    "yade": manifest["versions"]["yade"], "git": manifest["versions"]["git"]}
+    return out
+
+
+def summarise(campaign: Campaign, runs_dir: Path = ROOT / "runs", states_dir: Path = ROOT / "states",
+              out_dir: Path | None = None) -> pd.DataFrame:
+    out_dir = out_dir or ROOT / "results" / campaign.name
+    states = state_rows(campaign, states_dir)
+    rows = []
+    for run in campaign.runs:
+        directory = runs_dir / run.key
+        if not (directory / "summary.json").exists():
+            raise FileNotFoundError(f"run {run.key} has not finished (no summary.json)")
+        rows.append({**analyse(directory), **states[run.state_key]})
+    table = pd.DataFrame(rows)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out_dir / "summary.csv", table.to_csv(index=False))
+    return table

@@ -1,0 +1,74 @@
+"""Parameters of a jammed state and of an impact, with their validation and their keys.
+
+Plain Python (no YADE): the campaigns compute the same keys and refuse bad input before any work.
+A key spells the parameters, e.g. `P0=102kPa~law=brake~seed=1~N=1375~W=0.4m~L=4m` for a state and
+`...~u_p=70mps~dt=1e-07` for a run; it names the directory, the make target and the summary row.
+"""
+
+import dataclasses
+import hashlib
+import json
+import math
+
+from yade_scripts.packing import Channel
+
+LAWS = ("hertz", "brake")
+DEFAULT_CHANNEL = Channel()
+#: Largest piston speed for which the law is meaningful (overlaps below a quarter diameter), SPEC 2.
+U_P_MAX = 150.0
+
+
+@dataclasses.dataclass(frozen=True)
+class JamParams:
+    P0: float  # Pa
+    law: str = "brake"
+    channel: Channel = DEFAULT_CHANNEL
+    ke_max: float = 1e-8  # J, kinetic energy at rest
+    damping: float = 0.7  # NewtonIntegrator (non-viscous) damping while relaxing
+    P_tol: float = 0.02  # relative tolerance on P0 measured in YADE
+
+    def __post_init__(self):
+        if not (isinstance(self.P0, (int, float)) and math.isfinite(self.P0) and self.P0 > 0):
+            raise ValueError(f"P0 must be a positive pressure in Pa, got {self.P0!r}")
+        if self.law not in LAWS:
+            raise ValueError(f"unknown law {self.law!r}: choose one of {', '.join(LAWS)}")
+
+    @property
+    def key(self) -> str:
+        ch = self.channel
+        key = (f"P0={self.P0 / 1e3:g}kPa~law={self.law}~seed={ch.seed}~N={ch.n_granules}"
+               f"~W={ch.width:g}m~L={ch.length:g}m")
+        rest = {k: v for k, v in dataclasses.asdict(ch).items()
+                if k not in ("seed", "n_granules", "width", "length")}
+        if rest != {k: getattr(DEFAULT_CHANNEL, k) for k in rest}:
+            key += "~ch=" + hashlib.sha256(json.dumps(rest, sort_keys=True).encode()).hexdigest()[:8]
+        return key
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class ImpactParams:
+    u_p: float  # m/s
+    dt: float = 1e-7  # s
+    record_interval: float = 1e-5  # s
+    t_max: float = 0.05  # s
+    v_front: float = 0.005  # m/s, front threshold used by the stop rule
+    far_zone: float = 0.2  # m, the run stops when the front gets this close to the right wall
+    energy_tol: float = 0.05  # relative imbalance of W = dKE + dU + dE_p that counts as a blow-up
+    overlap_limit: float = 0.25  # largest overlap / contact diameter before the run is stopped
+
+    def __post_init__(self):
+        if not (math.isfinite(self.u_p) and 0 < self.u_p <= U_P_MAX):
+            raise ValueError(f"u_p must be in (0, {U_P_MAX:g}] m/s (the law is meaningful while "
+                             f"overlaps stay below a quarter diameter), got {self.u_p!r}")
+        if not (math.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"dt must be a positive time step in s, got {self.dt!r}")
+        if not 0 < self.overlap_limit <= 1:
+            raise ValueError(f"overlap_limit must be in (0, 1] (a fraction of a diameter), got {self.overlap_limit!r}")
+        if not (self.record_interval >= self.dt and self.t_max > self.dt):
+            raise ValueError("need record_interval >= dt and t_max > dt")
+
+    def key(self, state_key: str) -> str:
+        return f"{state_key}~u_p={self.u_p:g}mps~dt={self.dt:g}"
