@@ -5,8 +5,9 @@
 #   make setup      Debian packages, YADE 2025.2.0 (cached outside the clone), the contact-law plugin, bin/yade
 #   make plugin     rebuild only the contact-law plugin (seconds)
 #   make progress   runs done, running and left of CAMPAIGN
-# Variables: CAMPAIGN (default: default), JOBS (parallel runs, default: cores), YADE_CACHE (where
-# YADE is built, default ~/.cache/brake-shock).
+#   make batch-table / make slurm    the campaign as a yade-batch table / a SLURM job-array script
+# Variables: CAMPAIGN (default: default), JOBS (parallel runs, default: cores), WORK (where states,
+# runs and results go, default: here), YADE_CACHE (where YADE is built, default ~/.cache/brake-shock).
 
 SHELL        := /bin/bash
 PYTHON       := /usr/bin/python3
@@ -27,9 +28,11 @@ PYTEST_ARGS  ?=
 CAMPAIGN     ?= default
 JOBS         ?= $(shell nproc)
 YADE         := $(TOP)/bin/yade
-RESULTS      := results/$(CAMPAIGN)
+# where campaigns keep states/, runs/, results/ (and their make rules in build/campaigns/)
+WORK         ?= $(TOP)
+export SHOCK_WORKDIR := $(abspath $(WORK))
 
-.PHONY: setup deps yade plugin test clean campaign campaign-runs progress
+.PHONY: setup deps yade plugin test clean campaign campaign-runs progress batch-table slurm
 .DELETE_ON_ERROR:
 
 setup: deps yade plugin bin/yade bin/yade-batch
@@ -68,7 +71,7 @@ bin/yade bin/yade-batch: setup/launcher.sh.in Makefile
 # finished runs are kept, interrupted ones rerun), then the analysis, figures and report.
 campaign: setup
 	@$(PYTHON) -m campaigns.grid make $(CAMPAIGN) > /dev/null
-	@$(MAKE) --no-print-directory -j$(JOBS) -f Makefile -f build/campaigns/$(CAMPAIGN).mk campaign-runs
+	@$(MAKE) --no-print-directory -j$(JOBS) -f Makefile -f $(SHOCK_WORKDIR)/build/campaigns/$(CAMPAIGN).mk campaign-runs
 	@$(PYTHON) -m postprocess all $(CAMPAIGN)
 
 .SECONDEXPANSION:
@@ -76,6 +79,12 @@ campaign-runs: $$(CAMPAIGN_RUNS)
 
 progress:
 	@$(PYTHON) -m campaigns.grid progress $(CAMPAIGN) --line
+
+batch-table slurm:
+	@mkdir -p $(SHOCK_WORKDIR)/results/$(CAMPAIGN)
+	@$(PYTHON) -m campaigns.grid $(if $(findstring slurm,$@),slurm,table) $(CAMPAIGN) \
+	    > $(SHOCK_WORKDIR)/results/$(CAMPAIGN)/$(if $(findstring slurm,$@),submit-slurm.sh,batch-table.txt)
+	@echo "wrote $(SHOCK_WORKDIR)/results/$(CAMPAIGN)/$(if $(findstring slurm,$@),submit-slurm.sh,batch-table.txt)"
 
 test: setup
 	$(PYTHON) -m pytest tests $(PYTEST_ARGS)

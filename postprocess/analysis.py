@@ -76,6 +76,18 @@ class RunData:
         return front_curves(s["t"], s["x"], s["vx"], self.x_piston0, float(s["x_right"]), self.thresholds)
 
 
+def piston_work(t, F_piston, u_p):
+    """W(t) = integral of F_p u_p dt by the trapezoidal rule over the recorded samples (a check of
+    the W the run sums every step)."""
+    t, F = np.asarray(t, float), np.asarray(F_piston, float)
+    return np.concatenate([[0.0], np.cumsum(0.5 * (F[1:] + F[:-1]) * np.diff(t))]) * u_p
+
+
+def dissipation_ratio(E_p, W):
+    """Delta E_p,tot / W at the end of the run."""
+    return float(E_p[-1] / W[-1]) if W[-1] > 0 else float("nan")
+
+
 def dynamic_pressure(run: RunData) -> float:
     """Mean traction on the piston, F_p / (w D), over the second half of the run (behind the front)."""
     s = run.series
@@ -104,7 +116,9 @@ def analyse(directory) -> dict:
            "stop_reason": summary["stop_reason"], "steps": summary["steps"],
            "wall_time_s": summary["wall_time_s"], "t_end": summary["t_end"],
            "yielded_fraction": summary["yielded_fraction_at_impact"],
-           "W": float(s["W"][-1]), "dEp_over_W": float(s["E_p"][-1] / s["W"][-1]) if s["W"][-1] > 0 else np.nan,
+           "W": float(s["W"][-1]), "dEp_over_W": dissipation_ratio(s["E_p"], s["W"]),
+           "W_recorded_vs_force": float(piston_work(s["t"], s["F_piston"], run.u_p)[-1] / s["W"][-1] - 1)
+           if s["W"][-1] > 0 else np.nan,
            "balance_error": summary["balance_error"], "max_overlap_ratio": summary["max_overlap_ratio"],
            "dynamic_pressure": dynamic_pressure(run), "N_nc_per_m": new_contacts_per_distance(run),
            "N_nc": int(s["n_new"][-1])}

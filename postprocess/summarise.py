@@ -12,7 +12,7 @@ from campaigns.grid import Campaign
 from contact_law import Material
 from postprocess.analysis import analyse
 from postprocess.bounds import network_speeds
-from yade_scripts.provenance import ROOT, atomic_write_text
+from yade_scripts.provenance import WORK, atomic_write_text
 
 
 def state_rows(campaign: Campaign, states_dir: Path) -> dict:
@@ -31,9 +31,9 @@ def state_rows(campaign: Campaign, states_dir: Path) -> dict:
     return out
 
 
-def summarise(campaign: Campaign, runs_dir: Path = ROOT / "runs", states_dir: Path = ROOT / "states",
+def summarise(campaign: Campaign, runs_dir: Path = WORK / "runs", states_dir: Path = WORK / "states",
               out_dir: Path | None = None) -> pd.DataFrame:
-    out_dir = out_dir or ROOT / "results" / campaign.name
+    out_dir = out_dir or WORK / "results" / campaign.name
     states = state_rows(campaign, states_dir)
     rows = []
     for run in campaign.runs:

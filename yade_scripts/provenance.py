@@ -8,6 +8,8 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: Where campaigns keep states/, runs/, results/ and build/campaigns/ (make's WORK; default: the clone).
+WORK = Path(os.environ.get("SHOCK_WORKDIR", str(ROOT))).resolve()
 
 #: Sources that decide what a jammed state is; a change to any of them invalidates cached states.
 STATE_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brass260.json",

@@ -1,0 +1,48 @@
+"""results/NAME/report.md: the campaign's parameters and versions, its summary table and figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from campaigns.grid import Campaign
+from yade_scripts.provenance import atomic_write_text, versions
+
+COLUMNS = ["law", "P0", "u_p", "status", "v_s", "v_s_err", "dEp_over_W", "dynamic_pressure",
+           "N_nc_per_m", "yielded_fraction", "c_sound", "c_max", "steps", "wall_time_s"]
+
+
+def markdown_table(table: pd.DataFrame) -> str:
+    t = table[COLUMNS].copy()
+    t["P0"] = (t.P0 / 1e3).map("{:.1f}".format)
+    lines = ["| " + " | ".join(["law", "P0 (kPa)", "u_p (m/s)", "status", "v_s (m/s)", "+-", "dE_p/W",
+                                "p_dyn (Pa)", "N_nc/m", "yielded", "c_sound", "c_max", "steps", "wall (s)"]) + " |",
+             "|" + "---|" * len(COLUMNS)]
+    for _, r in t.iterrows():
+        cells = [r.law, r.P0, f"{r.u_p:g}", r.status] + [f"{r[c]:.4g}" for c in COLUMNS[4:]]
+        lines.append("| " + " | ".join(str(c) for c in cells) + " |")
+    return "\n".join(lines)
+
+
+def write_report(campaign: Campaign, table: pd.DataFrame, figures: list[Path], out_dir: Path) -> Path:
+    first = campaign.runs[0]
+    v = versions()
+    text = [f"# Campaign `{campaign.name}`", "", campaign.description, "",
+            f"{len(campaign.runs)} runs from {len(campaign.states)} jammed states. Channel: "
+            f"{first.jam.channel.length:g} m x {first.jam.channel.width:g} m, {first.jam.channel.n_granules} "
+            f"granules ({first.jam.channel.d_small:g}/{first.jam.channel.d_big:g} m), seed(s) "
+            f"{sorted({r.jam.channel.seed for r in campaign.runs})}; dt = {first.impact.dt:g} s, "
+            f"recording every {first.impact.record_interval:g} s.", "",
+            f"Versions: YADE {table.yade.iloc[0]}, plugin {v['plugin']}, git {v['git']} "
+            f"(states built at git {', '.join(sorted(set(table.git)))}).", "",
+            "v_s: speed of the lowest threshold (0.005 m/s) front, least-squares fit of its x(t) "
+            "between 10% of the channel and the far zone. A run stopped early (status blown-up, see "
+            "summary.csv for the reason) is analysed over what it recorded.", "",
+            markdown_table(table), ""]
+    for path in figures:
+        if path.suffix == ".png":
+            text += [f"## {path.stem}", "", f"![{path.stem}]({path.name})", ""]
+    out = out_dir / "report.md"
+    atomic_write_text(out, "\n".join(text))
+    return out

@@ -1,0 +1,88 @@
+"""Campaigns: the grid, its make rules and cluster scripts, and a two-run campaign end to end."""
+
+import json
+import os
+import subprocess
+
+import pandas as pd
+import pytest
+
+from campaigns.grid import batch_table, load, slurm_script
+from conftest import ROOT
+
+
+def test_default_and_paper_grids():
+    default, paper = load("default"), load("paper")
+    assert len(paper.runs) == 140 and len(paper.states) == 14  # 7 P0 x 10 u_p x 2 laws
+    assert len(default.runs) == 18 and len(default.states) == 6
+    # one jammed state per (P0, law, seed) serves every u_p
+    assert {r.state_key for r in paper.runs if r.jam.P0 == 102e3 and r.jam.law == "brake"} == {
+        "P0=102kPa~law=brake~seed=1~N=1375~W=0.4m~L=4m"}
+
+
+def test_bad_grid_values_are_refused(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('P0 = [-1e3]\nu_p = [1.0]\nlaw = ["brake"]\nseed = [1]\n')
+    with pytest.raises(ValueError, match="P0"):
+        load(bad)
+    bad.write_text('P0 = [1e5]\nu_p = [500.0]\nlaw = ["brake"]\nseed = [1]\n')
+    with pytest.raises(ValueError, match="u_p"):
+        load(bad)
+
+
+def test_batch_table_lists_every_run_with_quoted_strings():
+    text = batch_table(load("smoke"))
+    header, *rows = text.strip().splitlines()
+    names = header.split()
+    assert names[0] == "description" and {"P0", "u_p", "law", "dt", "seed"} <= set(names)
+    assert len(rows) == 2
+    values = dict(zip(names, rows[0].split()))
+    assert values["law"] == "'brake'" and float(values["P0"]) == 100e3  # readParamsFromTable eval()s them
+
+
+def test_slurm_script_runs_jams_before_runs():
+    text = slurm_script(load("paper"))
+    assert "#SBATCH --array=0-13" in text and "#SBATCH --array=0-139" in text
+    assert "--dependency=afterok:$jam" in text
+    assert text.count("--jam_only") == 1 and "--law hertz" in text and "--u_p 150.0" in text
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    work = tmp_path_factory.mktemp("work")
+    env = {**os.environ, "MAKEFLAGS": ""}
+    proc = subprocess.run(["make", "--no-print-directory", "campaign", "CAMPAIGN=smoke", f"WORK={work}", "JOBS=2"],
+                          cwd=ROOT, capture_output=True, text=True, env=env, timeout=3600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return work, proc
+
+
+def test_two_run_campaign_gives_summary_figures_and_report(smoke):
+    work, proc = smoke
+    results = work / "results" / "smoke"
+    table = pd.read_csv(results / "summary.csv")
+    assert len(table) == 2 and set(table.u_p) == {5.0, 20.0}
+    assert (table.status == "ok").all()
+    assert (table.v_s > 50).all() and (table.v_s_err < 0.1 * table.v_s).all()
+    assert ((table.dEp_over_W > 0) & (table.dEp_over_W < 1)).all()
+    assert table.dynamic_pressure.iloc[1] > table.dynamic_pressure.iloc[0] > 0  # stronger piston, more pressure
+    assert (table.c_max > table.c_sound).all()
+    figures = sorted(p.name for p in results.glob("fig*.png"))
+    assert len(figures) == 10 and all((results / f).stat().st_size > 10_000 for f in figures)
+    report = (results / "report.md").read_text()
+    assert "fig07_speed_elastoplastic.png" in report and "| brake |" in report
+    assert "2/2 runs done" in proc.stdout
+
+
+def test_campaign_resumes_only_what_is_unfinished(smoke):
+    work, _ = smoke
+    runs = sorted((work / "runs").glob("*/summary.json"))
+    kept, removed = runs
+    stamp = kept.stat().st_mtime
+    removed.unlink()
+    proc = subprocess.run(["make", "--no-print-directory", "campaign", "CAMPAIGN=smoke", f"WORK={work}"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=3600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert removed.exists() and kept.stat().st_mtime == stamp
+    assert "jammed" not in proc.stdout  # the state was reused
+    assert json.loads(removed.read_text())["status"] == "ok"
