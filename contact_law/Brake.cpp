@@ -6,6 +6,7 @@
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
 
+#include <functional>
 #include <limits>
 #include <sstream>
 
@@ -183,37 +184,31 @@ Real Law2_ScGeom_BrakePhys_Brake::plasticEnergy() const
 boost::python::dict Law2_ScGeom_BrakePhys_Brake::contactArrays() const
 {
 	namespace py = boost::python;
-	py::list id1, id2, d, F, d_max, F_max, E_p, F_y, kn, yielded, nx, ny, nz;
+	using Getter = std::function<py::object(const Interaction&, const BrakePhys&)>;
+	auto normal  = [](const Interaction& I, int axis) { return static_cast<const ScGeom*>(I.geom.get())->normal[axis]; };
+	const std::vector<std::pair<const char*, Getter>> fields = {
+		{ "id1", [](const Interaction& I, const BrakePhys&) { return py::object(I.getId1()); } },
+		{ "id2", [](const Interaction& I, const BrakePhys&) { return py::object(I.getId2()); } },
+		{ "d", [](const Interaction&, const BrakePhys& p) { return py::object(p.d); } },
+		{ "F", [](const Interaction&, const BrakePhys& p) { return py::object(p.F); } },
+		{ "d_max", [](const Interaction&, const BrakePhys& p) { return py::object(p.d_max); } },
+		{ "F_max", [](const Interaction&, const BrakePhys& p) { return py::object(p.F_max); } },
+		{ "E_p", [](const Interaction&, const BrakePhys& p) { return py::object(p.E_p); } },
+		{ "F_y", [](const Interaction&, const BrakePhys& p) { return py::object(p.F_y); } },
+		{ "kn", [](const Interaction&, const BrakePhys& p) { return py::object(p.kn); } },
+		{ "yielded", [](const Interaction&, const BrakePhys& p) { return py::object(p.yielded); } },
+		{ "nx", [normal](const Interaction& I, const BrakePhys&) { return py::object(normal(I, 0)); } },
+		{ "ny", [normal](const Interaction& I, const BrakePhys&) { return py::object(normal(I, 1)); } },
+		{ "nz", [normal](const Interaction& I, const BrakePhys&) { return py::object(normal(I, 2)); } },
+	};
+	std::vector<py::list> columns(fields.size());
 	forEachBrakeContact([&](const Interaction& I, const BrakePhys& phys) {
-		const Vector3r& normal = static_cast<const ScGeom*>(I.geom.get())->normal;
-		id1.append(I.getId1());
-		id2.append(I.getId2());
-		d.append(phys.d);
-		F.append(phys.F);
-		d_max.append(phys.d_max);
-		F_max.append(phys.F_max);
-		E_p.append(phys.E_p);
-		F_y.append(phys.F_y);
-		kn.append(phys.kn);
-		yielded.append(phys.yielded);
-		nx.append(normal[0]);
-		ny.append(normal[1]);
-		nz.append(normal[2]);
+		for (size_t k = 0; k < fields.size(); k++)
+			columns[k].append(fields[k].second(I, phys));
 	});
 	py::dict out;
-	out["id1"]     = id1;
-	out["id2"]     = id2;
-	out["d"]       = d;
-	out["F"]       = F;
-	out["d_max"]   = d_max;
-	out["F_max"]   = F_max;
-	out["E_p"]     = E_p;
-	out["F_y"]     = F_y;
-	out["kn"]      = kn;
-	out["yielded"] = yielded;
-	out["nx"]      = nx;
-	out["ny"]      = ny;
-	out["nz"]      = nz;
+	for (size_t k = 0; k < fields.size(); k++)
+		out[fields[k].first] = columns[k];
 	return out;
 }
 

@@ -172,6 +172,7 @@ def speed_panels(table, law, out_dir, name, bounds):
         s = t.drop_duplicates("state").sort_values("P0")
         a.plot(s.P0 / 1e3, s.c_sound, "g^-", label="sound speed (Liao-Chan, kn)")
         a.plot(s.P0 / 1e3, s.c_max, "rv-", label="upper bound (Liao-Chan, K_max)")
+        a.plot(s.P0 / 1e3, s.v_max_1d, "m--", label="V_max,1D (big-big chain, K_max)")
     a.set_xscale("log")
     a.set_yscale("log")
     a.set_xlabel("P0 (kPa)")

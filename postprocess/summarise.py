@@ -9,9 +9,9 @@ import numpy as np
 import pandas as pd
 
 from campaigns.grid import Campaign
-from contact_law import Material
+from contact_law import Material, Pair
 from postprocess.analysis import analyse
-from postprocess.bounds import network_speeds
+from postprocess.bounds import chain_speed_1d, k_max, network_speeds
 from yade_scripts.provenance import WORK, atomic_write_text
 
 
@@ -23,7 +23,10 @@ def state_rows(campaign: Campaign, states_dir: Path) -> dict:
         manifest = json.loads((directory / "manifest.json").read_text())
         c_sound, c_max = network_speeds(np.load(directory / "network.npz"), material)
         report = manifest["report"]
+        d_big = manifest["params"]["channel"]["d_big"]
+        big_pair = Pair.of(material, d_big / 2, d_big / 2)
         out[key] = {"state": key, "c_sound": c_sound, "c_max": c_max,
+                    "v_max_1d": chain_speed_1d(k_max(big_pair), d_big, material.density),
                     "over_yield_fraction": report["elastic"]["over_yield_fraction"],
                     "stress_ratio": report["stress_ratio"], "area_fraction": report["area_fraction"],
                     "coordination": report["elastic"]["coordination"],

@@ -152,3 +152,17 @@ def test_bad_input_is_refused_with_a_clear_error(impacts, workdir, tmp_path, arg
     assert message in proc.stderr
     if states is tmp_path:
         assert not (tmp_path / "states").exists()  # refused before any work
+
+
+def test_yade_batch_runs_a_table_line(tmp_path):
+    """The same script through yade-batch and a parameter table (what campaigns emit)."""
+    table = tmp_path / "table.txt"
+    table.write_text("description P0 u_p law n_granules length width seed record_interval far_zone\n"
+                     "small 100e3 10.0 'brake' 275 0.8 0.4 3 2e-5 0.1\n")
+    proc = subprocess.run([str(ROOT / "bin" / "yade-batch"), "--job-threads=1", "--log", str(tmp_path / "@.log"),
+                           str(table), str(ROOT / "yade_scripts" / "run.py")],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    (summary,) = (tmp_path / "runs").glob("*/summary.json")
+    s = json.loads(summary.read_text())
+    assert s["status"] == "ok" and s["u_p"] == 10.0 and s["P0"] == pytest.approx(100e3, rel=0.02)

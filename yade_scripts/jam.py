@@ -8,6 +8,7 @@ manifest of its parameters and code version; a state whose manifest does not mat
 does not match its checksum, is rebuilt, never used.
 """
 
+import fcntl
 import json
 import math
 import os
@@ -119,12 +120,20 @@ def manifest_matches(directory: Path, params: JamParams) -> bool:
 def jammed_state(params: JamParams, states_dir="states", log=print) -> Path:
     """Directory of the cached state for params, built (or rebuilt) when missing or not matching."""
     directory = Path(states_dir) / params.key
-    if manifest_matches(directory, params):
-        log(f"jam: reusing {directory}")
-        return directory
-    if directory.exists():
-        log(f"jam: {directory} is stale, incomplete or corrupt: rebuilding it")
     directory.mkdir(parents=True, exist_ok=True)
+    # one builder at a time: parallel runs of the same state wait for it instead of racing
+    with open(directory / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if manifest_matches(directory, params):
+            log(f"jam: reusing {directory}")
+            return directory
+        if (directory / "state.yade.gz").exists() or (directory / "manifest.json").exists():
+            log(f"jam: {directory} is stale, incomplete or corrupt: rebuilding it")
+        return build_and_save(params, directory, log)
+
+
+def build_and_save(params: JamParams, directory: Path, log) -> Path:
+    """Build the state in Omega and save it; the manifest, written last, marks it complete."""
     (directory / "manifest.json").unlink(missing_ok=True)
     report = build_state(params, log)
     fill_xy = np.asarray(report.pop("fill_xy"))
