@@ -5,6 +5,7 @@
 #   make setup      Debian packages, YADE 2025.2.0 (cached outside the clone), the contact-law plugin, bin/yade
 #   make plugin     rebuild only the contact-law plugin (seconds)
 #   make progress   runs done, running and left of CAMPAIGN
+#   make crosscheck YADE against LAMMPS (Hertz impacts at P0 = 102 kPa, u_p = 0.8 and 70 m/s)
 #   make batch-table / make slurm    the campaign as a yade-batch table / a SLURM job-array script
 # Variables: CAMPAIGN (default: default), JOBS (parallel runs, default: cores), WORK (where states,
 # runs and results go, default: here), YADE_CACHE (where YADE is built, default ~/.cache/brake-shock).
@@ -32,7 +33,7 @@ YADE         := $(TOP)/bin/yade
 WORK         ?= $(TOP)
 export SHOCK_WORKDIR := $(abspath $(WORK))
 
-.PHONY: setup deps yade plugin test clean campaign campaign-runs progress batch-table slurm
+.PHONY: setup deps yade plugin test clean campaign campaign-runs progress batch-table slurm crosscheck
 .DELETE_ON_ERROR:
 
 setup: deps yade plugin bin/yade bin/yade-batch
@@ -79,6 +80,10 @@ campaign-runs: $$(CAMPAIGN_RUNS)
 
 progress:
 	@$(PYTHON) -m campaigns.grid progress $(CAMPAIGN) --line
+
+# YADE's Hertz impacts against LAMMPS, and the plugin's elastic law against YADE's own Hertz law
+crosscheck: setup
+	@$(PYTHON) -m crosscheck
 
 batch-table slurm:
 	@mkdir -p $(SHOCK_WORKDIR)/results/$(CAMPAIGN)

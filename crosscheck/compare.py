@@ -1,0 +1,46 @@
+"""Compare two runs of the same impact (YADE and LAMMPS): front speeds, piston force, kinetic energy."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from postprocess.analysis import RunData
+from postprocess.fronts import front_speed
+
+
+def rms_relative(a, b):
+    """RMS of a - b over the mean of |a| (both on the same samples)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return float(np.sqrt(np.mean((a - b) ** 2)) / np.mean(np.abs(a)))
+
+
+def compare(yade_dir: Path, lammps_dir: Path) -> dict:
+    ya, lm = RunData(Path(yade_dir)), RunData(Path(lammps_dir))
+    n = min(len(ya.series["t"]), len(lm.series["t"]))
+    t = ya.series["t"][:n]
+    if not np.allclose(t, lm.series["t"][:n], rtol=0, atol=1e-12):
+        raise ValueError("the two runs were not recorded at the same times")
+    lo, hi = ya.fit_window
+    out = {"u_p": ya.u_p, "records": n}
+    for j, threshold in enumerate(ya.thresholds):
+        vy = front_speed(t, ya.fronts[:n, j], lo, hi)
+        vl = front_speed(t, lm.fronts[:n, j], lo, hi)
+        out[f"v_yade@{threshold:g}"] = vy.speed
+        out[f"v_lammps@{threshold:g}"] = vl.speed
+        out[f"v_rel_diff@{threshold:g}"] = vl.speed / vy.speed - 1
+    late = t > 0.1 * t[-1]  # past the first contacts with the piston
+    Fy, Fl = ya.series["F_piston"][:n], lm.series["F_piston"][:n]
+    out["F_piston_rms_rel"] = rms_relative(Fy[late], Fl[late])
+    first_half = late & (t <= 0.5 * t[-1])
+    out["F_piston_rms_rel_first_half"] = rms_relative(Fy[first_half], Fl[first_half])
+    out["F_piston_mean_rel_diff"] = float(np.mean(Fl[late]) / np.mean(Fy[late]) - 1)
+    # round-off differences grow in a many-body system: when do the two force histories part?
+    apart = np.flatnonzero(late & (np.abs(Fl - Fy) > 0.01 * np.mean(np.abs(Fy[late]))))
+    out["divergence_time"] = float(t[apart[0]]) if len(apart) else float("nan")
+    out["KE_rms_rel"] = rms_relative(ya.series["KE"][:n][late], lm.series["KE"][:n][late])
+    out["W_rel_diff"] = float(lm.series["W"][n - 1] / ya.series["W"][n - 1] - 1)
+    out["yade_steps_per_s"] = ya.summary.get("steps_per_s")
+    out["lammps_steps_per_s"] = lm.summary.get("steps_per_s")
+    return out

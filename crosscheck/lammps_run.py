@@ -1,0 +1,135 @@
+"""The same impact in LAMMPS (Debian's lmp, GRANULAR package), from a jammed elastic YADE state.
+
+Export: the state's network.npz (granule centres, radii, masses, wall faces) becomes a LAMMPS data
+file; the walls are plane regions with fix wall/gran/region, the piston's region moving at u_p.
+Facts checked by tests/test_crosscheck.py with single contacts (`run 0`):
+- LAMMPS 20220106 gives a finite-size particle the mass rho 4/3 pi r^3 even in a 2D run, so the
+  density of each atom is its YADE mass over 4/3 pi r^3;
+- pair hertz/material uses E* = E / (2 (1 - nu^2)), as the study; wall/gran/region hertz/material
+  uses E / (2 (1 - nu)), so the walls get E (1 - nu) / (1 - nu^2) = E / (1 + nu) to match;
+- a flat wall contact has R* = R, as in the plugin.
+Output: a run directory in the YADE format (params.json, summary.json, series.npz), so the analysis
+reads both engines without special cases.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+from contact_law import Material
+from yade_scripts.provenance import atomic_write_json
+
+LMP = "/usr/bin/lmp"
+
+
+def wall_modulus(material: Material) -> float:
+    """The E to give wall/gran/region hertz/material so that its E/(2(1-nu)) equals E*."""
+    return material.young / (1.0 + material.poisson)
+
+
+def write_data(network: dict, path: Path, margin: float = 0.1):
+    """LAMMPS data file (atom_style sphere: id type diameter density x y z) of the granules."""
+    x, y, r, m = network["x"], network["y"], network["radius"], network["mass"]
+    x_l, x_r, y_b, y_t = (float(v) for v in network["faces"])
+    density = m / (4.0 / 3.0 * math.pi * r**3)
+    lines = ["LAMMPS data file: granules of a jammed YADE state", "", f"{len(x)} atoms", "1 atom types", "",
+             f"{x_l - margin!r} {x_r + margin!r} xlo xhi", f"{y_b - margin!r} {y_t + margin!r} ylo yhi",
+             f"{-2 * r.max()!r} {2 * r.max()!r} zlo zhi", "", "Atoms # sphere", ""]
+    lines += [f"{i + 1} 1 {2 * r[i]!r} {density[i]!r} {x[i]!r} {y[i]!r} 0.0" for i in range(len(x))]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def input_script(network, material: Material, u_p, dt, steps, record_every, skin):
+    x_l, x_r, y_b, y_t = (float(v) for v in network["faces"])
+    E, nu, Ew = material.young, material.poisson, wall_modulus(material)
+    law = "tangential linear_nohistory 0.0 0.0 damping mass_velocity"  # frictionless, undamped
+    walls = {"piston": f"plane {x_l!r} 0 0 1 0 0 side in move v_px NULL NULL",
+             "right": f"plane {x_r!r} 0 0 -1 0 0 side in", "bottom": f"plane 0 {y_b!r} 0 0 1 0 side in",
+             "top": f"plane 0 {y_t!r} 0 0 -1 0 side in"}
+    text = [
+        "units si", "dimension 2", "boundary f f p", "atom_style sphere", "atom_modify map array",
+        "comm_modify vel yes", "read_data data.lmp",
+        "pair_style granular", f"pair_coeff * * hertz/material {E!r} 0.0 {nu!r} {law}",
+        f"neighbor {skin!r} bin", "neigh_modify delay 0 every 1 check yes", f"timestep {dt!r}",
+        f"variable px equal {u_p!r}*time"]
+    for name, spec in walls.items():
+        text.append(f"region {name} {spec}")
+        text.append(f"fix w_{name} all wall/gran/region granular hertz/material {Ew!r} 0.0 {nu!r} {law} "
+                    f"region {name}" + (" contacts" if name == "piston" else ""))
+    text += [
+        "fix integrate all nve/sphere", "fix plane all enforce2d",
+        "compute fp all reduce sum f_w_piston[2]", "compute ke all ke",
+        "fix out all ave/time 1 1 1 c_fp c_ke file forces.txt",
+        f"dump frames all custom {record_every} dump.txt id x y vx vy",
+        "dump_modify frames sort id format float %.17g",
+        "thermo 10000", f"run {steps}"]
+    return "\n".join(text) + "\n"
+
+
+def read_dump(path: Path, n: int):
+    """Frames of the dump: arrays (frames, n) of x, y, vx, vy and the steps."""
+    steps, frames = [], []
+    lines = path.read_text().splitlines()
+    i = 0
+    while i < len(lines):
+        if lines[i].startswith("ITEM: TIMESTEP"):
+            steps.append(int(lines[i + 1]))
+            start = i + 9  # TIMESTEP, step, NUMBER, n, BOX (4 lines), ATOMS header
+            frames.append(np.loadtxt(lines[start:start + n]))
+            i = start + n
+        else:
+            i += 1
+    data = np.array(frames)  # (frames, n, 5)
+    return np.array(steps), data[:, :, 1], data[:, :, 2], data[:, :, 3], data[:, :, 4]
+
+
+def run(state_dir: Path, yade_run_dir: Path, out_dir: Path, log=print) -> dict:
+    """The impact of yade_run_dir (same state, u_p, dt, duration, recording) in LAMMPS."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "summary.json").unlink(missing_ok=True)
+    material = Material.brass260()
+    yparams = json.loads((yade_run_dir / "params.json").read_text())
+    ysummary = json.loads((yade_run_dir / "summary.json").read_text())
+    if yparams["law"] != "hertz":
+        raise ValueError("LAMMPS has no Brake law: cross-check elastic (hertz) runs only")
+    imp = yparams["impact"]
+    u_p, dt = imp["u_p"], imp["dt"]
+    record_every = max(1, int(round(imp["record_interval"] / dt)))
+    steps = int(ysummary["steps"])
+    network = dict(np.load(state_dir / "network.npz"))
+    write_data(network, out_dir / "data.lmp")
+    script = input_script(network, material, u_p, dt, steps, record_every, skin=0.2 * network["radius"].min())
+    (out_dir / "in.impact").write_text(script)
+    t0 = time.time()
+    with open(out_dir / "log.txt", "w") as lg:
+        proc = subprocess.run([LMP, "-in", "in.impact", "-log", "lammps.log", "-screen", "none"],
+                              cwd=out_dir, stdout=lg, stderr=subprocess.STDOUT)
+    wall = time.time() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"LAMMPS failed ({proc.returncode}); see {out_dir / 'lammps.log'}")
+    forces = np.loadtxt(out_dir / "forces.txt")  # step, F on the granules from the piston, KE
+    step_all, F_all, KE_all = forces[:, 0].astype(int), forces[:, 1], forces[:, 2]
+    n = len(network["x"])
+    fsteps, x, y, vx, vy = read_dump(out_dir / "dump.txt", n)
+    # W summed every step as in YADE (force at the start of the step times the step's travel)
+    W_all = np.concatenate([[0.0], np.cumsum(F_all[:-1] * u_p * dt)])
+    pick = np.searchsorted(step_all, fsteps)
+    series = {"t": fsteps * dt, "step": fsteps, "x_piston": float(network["faces"][0]) + u_p * fsteps * dt,
+              "F_piston": F_all[pick], "W": W_all[pick], "KE": KE_all[pick], "x": x, "y": y, "vx": vx, "vy": vy,
+              "mass": network["mass"], "radius": network["radius"], "x_right": float(network["faces"][1]),
+              "u_p": u_p, "dt": dt}
+    np.savez_compressed(out_dir / "series.npz", **series)
+    lmp_version = (out_dir / "lammps.log").read_text().splitlines()[0].strip()
+    atomic_write_json(out_dir / "params.json", {**yparams, "engine": "lammps", "lammps": lmp_version})
+    summary = {"key": out_dir.name, "engine": "lammps", "status": "ok", "law": "hertz", "u_p": u_p, "dt": dt,
+               "steps": steps, "t_end": steps * dt, "wall_time_s": wall, "steps_per_s": steps / wall,
+               "P0": ysummary["P0"], "P0_target": ysummary["P0_target"]}
+    atomic_write_json(out_dir / "summary.json", summary)
+    log(f"lammps: {steps} steps in {wall:.1f} s ({steps / wall:.0f} steps/s)")
+    return summary

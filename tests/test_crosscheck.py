@@ -1,0 +1,108 @@
+"""YADE against LAMMPS (Debian's lmp) and against YADE's own Hertz law."""
+
+import json
+import math
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, YADE
+from contact_law import Material, Pair
+from crosscheck.compare import compare
+from crosscheck.lammps_run import LMP, run as lammps_run, wall_modulus, write_data
+
+BRASS = Material.brass260()
+R = 0.01
+
+
+def lammps_forces(tmp_path, network, extra, wall_E):
+    """`run 0` on a data file: mass of atom 1 and the x, y forces on atoms 1 and 2."""
+    write_data(network, tmp_path / "data.lmp")
+    law = "tangential linear_nohistory 0.0 0.0 damping mass_velocity"
+    script = "\n".join([
+        "units si", "dimension 2", "boundary f f p", "atom_style sphere", "atom_modify map array",
+        "comm_modify vel yes", "read_data data.lmp", "pair_style granular",
+        f"pair_coeff * * hertz/material {BRASS.young!r} 0.0 {BRASS.poisson!r} {law}", *extra,
+        f"fix w all wall/gran/region granular hertz/material {wall_E!r} 0.0 {BRASS.poisson!r} {law} region floor",
+        "variable m equal mass[1]", "variable f1x equal fx[1]", "variable f1y equal fy[1]",
+        "variable f2x equal fx[2]", "thermo_style custom step v_m v_f1x v_f1y v_f2x",
+        "thermo_modify format float %.17g", "run 0"])
+    (tmp_path / "in.test").write_text(script + "\n")
+    out = subprocess.run([LMP, "-in", "in.test", "-log", "none"], cwd=tmp_path, capture_output=True,
+                         text=True, check=True).stdout.splitlines()
+    values = out[[i for i, l in enumerate(out) if l.split()[:1] == ["Step"]][0] + 1].split()
+    return [float(v) for v in values[1:]]
+
+
+def two_atoms(x2, y1, y2):
+    mass = np.full(2, BRASS.density * 4 / 3 * math.pi * R**3)
+    return {"x": np.array([0.0, x2]), "y": np.array([y1, y2]), "radius": np.full(2, R), "mass": mass,
+            "faces": np.array([-0.5, 0.5, 0.0, 1.0])}
+
+
+def test_lammps_pair_force_mass_and_wall_modulus(tmp_path):
+    d = 1e-5
+    pair = Pair.of(BRASS, R, R)
+    floor = ["region floor plane 0 0 0 0 1 0 side in"]
+    # two atoms overlapping by d, far from the floor
+    m, f1x, _, f2x = lammps_forces(tmp_path, two_atoms(2 * R - d, 0.5, 0.5), floor, wall_modulus(BRASS))
+    assert m == pytest.approx(BRASS.density * 4 / 3 * math.pi * R**3, rel=1e-12)  # 3D mass in a 2D run
+    assert f2x == pytest.approx(float(pair.hertz(d)), rel=1e-9) and f1x == pytest.approx(-f2x, rel=1e-12)
+    # one atom on the floor, overlapping by d: with E/(1+nu) the wall gives Hertz with R* = R
+    wall = Pair.of(BRASS, R)
+    _, _, f1y, _ = lammps_forces(tmp_path, two_atoms(0.3, R - d, 0.5), floor, wall_modulus(BRASS))
+    assert f1y == pytest.approx(float(wall.hertz(d)), rel=1e-9)
+    # given E itself, LAMMPS's wall modulus is E/(2(1-nu)): 1/(1-nu) (1-nu^2) = 1.3 times too stiff
+    _, _, f1y_raw, _ = lammps_forces(tmp_path, two_atoms(0.3, R - d, 0.5), floor, BRASS.young)
+    assert f1y_raw / f1y == pytest.approx((1 - BRASS.poisson**2) / (1 - BRASS.poisson), rel=1e-9)
+
+
+def test_data_file_round_trips_positions_radii_masses(tmp_path):
+    rng = np.random.default_rng(1)
+    r = rng.choice([0.01, 0.02], 50)
+    net = {"x": rng.uniform(0, 1, 50), "y": rng.uniform(0, 0.4, 50), "radius": r,
+           "mass": BRASS.density * 4 / 3 * math.pi * r**3 * rng.uniform(0.9, 1.1, 50),
+           "faces": np.array([0.0, 1.0, 0.0, 0.4])}
+    write_data(net, tmp_path / "data.lmp")
+    lines = (tmp_path / "data.lmp").read_text().splitlines()
+    rows = np.array([l.split() for l in lines[lines.index("Atoms # sphere") + 2:]], dtype=float)
+    assert np.array_equal(rows[:, 0], np.arange(1, 51))
+    assert np.array_equal(rows[:, 4], net["x"]) and np.array_equal(rows[:, 5], net["y"])
+    assert np.array_equal(rows[:, 2] / 2, net["radius"])
+    assert np.allclose(rows[:, 3] * 4 / 3 * math.pi * (rows[:, 2] / 2) ** 3, net["mass"], rtol=1e-15)
+
+
+@pytest.fixture(scope="module")
+def small_hertz_run(tmp_path_factory):
+    work = tmp_path_factory.mktemp("xc")
+    args = ["--n_granules", 275, "--length", 0.8, "--width", 0.4, "--seed", 3, "--law", "hertz", "--P0", 100e3,
+            "--u_p", 10, "--record_interval", 2e-5, "--far_zone", 0.1, "--states", work / "states",
+            "--runs", work / "runs"]
+    subprocess.run([str(YADE), "-n", "-j1", "-x", "yade_scripts/run.py", *map(str, args)], cwd=ROOT,
+                   check=True, capture_output=True)
+    (ydir,) = (work / "runs").glob("*")
+    (sdir,) = (work / "states").glob("*")
+    return work, ydir, sdir
+
+
+def test_small_channel_impact_agrees_with_lammps(small_hertz_run):
+    work, ydir, sdir = small_hertz_run
+    ldir = work / "lammps"
+    lammps_run(sdir, ydir, ldir, log=lambda _: None)
+    c = compare(ydir, ldir)
+    speeds = [k for k in c if k.startswith("v_rel_diff@")]
+    assert len(speeds) >= 3 and all(abs(c[k]) < 0.01 for k in speeds)
+    assert c["F_piston_rms_rel_first_half"] < 0.02
+    assert abs(c["W_rel_diff"]) < 0.01 and c["KE_rms_rel"] < 0.02
+
+
+def test_plugin_elastic_switch_equals_yade_hertz_mindlin(small_hertz_run, tmp_path):
+    _, _, sdir = small_hertz_run
+    out = tmp_path / "hertz.json"
+    subprocess.run([str(YADE), "-n", "-j1", "-x", "crosscheck/yade_hertz.py", str(sdir), str(out)], cwd=ROOT,
+                   check=True, capture_output=True)
+    r = json.loads(out.read_text())
+    assert r["common"] == r["contacts_plugin"] == r["contacts_mindlin"] > 400
+    assert r["max_rel_diff_granules"] < 1e-12
+    assert r["max_rel_diff_walls"] < 1e-7  # YADE's hertzian walls: R* = R (1 - 1e-8)
