@@ -7,7 +7,6 @@ Ip2_FrictMat_FrictMat_MindlinPhys + Law2_ScGeom_MindlinPhys_Mindlin with zero fr
 with the Ig2 `hertzian` flag, R* = R (1 - 1e-8)), both at the same positions.
 """
 
-import json
 import sys
 
 import numpy as np
