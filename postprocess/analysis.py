@@ -127,5 +127,6 @@ def analyse(directory) -> dict:
         row[f"v_front@{threshold:g}"] = fit.speed
         row[f"v_front_err@{threshold:g}"] = fit.stderr
     fit = front_speed(s["t"], run.fronts[:, 0], lo, hi)
-    row.update(v_s=fit.speed, v_s_err=fit.stderr, v_s_points=fit.points)
+    row.update(v_s=fit.speed, v_s_err=fit.stderr, v_s_points=fit.points, v_s_t_start=fit.t_start,
+               v_s_t_end=fit.t_end, fit_x_from=lo, fit_x_to=hi)
     return row
