@@ -24,6 +24,7 @@ BUILD        := $(TOP)/build
 # subfolder of the library directory, where YADE loads every lib*.so at start.
 PREFIX       := $(BUILD)/yade-prefix
 PLUGIN       := $(PREFIX)/$(YADE_LIBDIR)/brake/libBrake.so
+PROBE        := $(PREFIX)/$(YADE_LIBDIR)/brake/libImpactProbe.so
 DEFAULTS_HPP := $(BUILD)/include/BrakeDefaults.hpp
 PYTEST_ARGS  ?=
 CAMPAIGN     ?= default
@@ -60,7 +61,10 @@ $(DEFAULTS_HPP): contact_law/brass260.json contact_law/__main__.py contact_law/b
 $(PLUGIN): contact_law/Brake.cpp contact_law/Brake.hpp $(DEFAULTS_HPP) $(PREFIX)/.mirrored setup/build_plugin.sh
 	@setup/build_plugin.sh $(YADE_ROOT)/build $@ contact_law/Brake.cpp $(TOP)/contact_law $(BUILD)/include
 
-plugin: $(PLUGIN)
+$(PROBE): yade_scripts/ImpactProbe.cpp yade_scripts/ImpactProbe.hpp $(PREFIX)/.mirrored setup/build_plugin.sh
+	@setup/build_plugin.sh $(YADE_ROOT)/build $@ yade_scripts/ImpactProbe.cpp $(TOP)/yade_scripts
+
+plugin: $(PLUGIN) $(PROBE)
 
 bin/yade bin/yade-batch: setup/launcher.sh.in Makefile
 	@mkdir -p bin

@@ -2,7 +2,7 @@
 
 Runs inside YADE. The left wall moves right at u_p, no damping, fixed time step (NVE). Every
 record_interval the recorder stores per granule x, y, v_x, v_y and the scene's scalars; the piston
-work W is summed every step. The run stops by itself when the front (v_x above v_front) reaches the
+work W is summed every step by the ImpactProbe engine (yade_scripts/ImpactProbe.cpp). The run stops by itself when the front (v_x above v_front) reaches the
 far zone next to the right wall, or at t_max, and stops with a message naming the likely cause when
 it blows up (a non-finite state, an overlap past a quarter diameter, or an energy balance that is
 off). Output: one directory with params.json, series.npz, log.txt and summary.json.
@@ -30,12 +30,11 @@ class BlowUp(RuntimeError):
 
 
 class Recorder:
-    """Frames of the granules and the scalars of the scene; W summed each step by `accumulate`."""
+    """Frames of the granules and the scalars of the scene; W is summed every step by the probe."""
 
-    def __init__(self, u_p, max_overlap_fraction):
-        self.u_p = u_p
+    def __init__(self, probe, max_overlap_fraction):
+        self.probe = probe  # sums the piston work every step, in C++
         self.max_overlap_fraction = max_overlap_fraction
-        self.W = 0.0
         self.t0, self.iter0 = O.time, O.iter  # the moment of impact
         law = brake_law()
         self.law = law
@@ -67,10 +66,6 @@ class Recorder:
         wall = np.isinf(r1) | np.isinf(r2)
         return self.max_overlap_fraction * np.where(wall, 2 * np.minimum(r1, r2), r1 + r2)
 
-    def accumulate(self):
-        """Called every step between the interaction loop and the integrator."""
-        self.W += -O.forces.f(scene.LEFT)[0] * self.u_p * O.dt
-
     def record(self):
         start = time.perf_counter()
         pos, vel, _, _ = scene.granule_arrays()
@@ -79,7 +74,7 @@ class Recorder:
         limit = self.overlap_limit(np.asarray(c["id1"], dtype=int), np.asarray(c["id2"], dtype=int))
         ke = float(0.5 * np.sum(self.mass * np.sum(vel**2, axis=1)))
         row = {"t": O.time - self.t0, "step": O.iter - self.iter0, "x_piston": scene.wall_faces()[0],
-               "F_piston": -O.forces.f(scene.LEFT)[0], "W": self.W, "KE": ke,
+               "F_piston": -O.forces.f(scene.LEFT)[0], "W": self.probe.work, "KE": ke,
                "U": self.law.elasticEnergy(), "E_p": self.law.totalPlasticDissipation() - self.E_p0,
                "n_contacts": len(d), "n_new": int(np.sum(~np.isin(self.pair_keys(c), self.initial_keys))),
                "n_yielded": int(np.sum(c["yielded"])),
@@ -157,13 +152,11 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
     O.dt = params.dt
     piston = O.bodies[scene.LEFT]
     piston.state.vel = (params.u_p, 0, 0)
-    recorder = Recorder(params.u_p, params.overlap_limit)
+    probe = wrapper.ImpactProbe(ids=[scene.LEFT])
     engines = list(O.engines)
-    engines.insert(engines.index(newton),
-                   wrapper.PyRunner(iterPeriod=1, command="_impact_recorder.accumulate()"))
+    engines.insert(engines.index(newton), probe)  # after the forces of the step, before the motion
     O.engines = engines
-    import builtins
-    builtins._impact_recorder = recorder  # PyRunner commands run in the global namespace
+    recorder = Recorder(probe, params.overlap_limit)
 
     x_right = scene.wall_faces()[1]
     steps_per_record = max(1, int(round(params.record_interval / params.dt)))

@@ -52,14 +52,17 @@ def newton():
     raise LookupError("the scene has no NewtonIntegrator")
 
 
+_probe = None
+
+
 def granule_arrays():
-    """Positions (n, 2), velocities (n, 2), masses (n,) and radii (n,) of the granules."""
-    bodies = [O.bodies[i] for i in range(FIRST_GRANULE, len(O.bodies))]
-    pos = np.array([tuple(b.state.pos)[:2] for b in bodies])
-    vel = np.array([tuple(b.state.vel)[:2] for b in bodies])
-    mass = np.array([b.state.mass for b in bodies])
-    radius = np.array([b.shape.radius for b in bodies])
-    return pos, vel, mass, radius
+    """Positions (n, 2), velocities (n, 2), masses (n,) and radii (n,) of the granules, read in
+    one C++ pass (ImpactProbe.granuleArrays) rather than a Python loop over bodies."""
+    global _probe
+    _probe = _probe or wrapper.ImpactProbe()
+    a = _probe.granuleArrays(FIRST_GRANULE)
+    return (np.column_stack([a["x"], a["y"]]), np.column_stack([a["vx"], a["vy"]]), np.asarray(a["mass"]),
+            np.asarray(a["radius"]))
 
 
 def wall_faces():

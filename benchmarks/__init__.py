@@ -1,0 +1,1 @@
+"""Benchmarks: scripts that print figures measured in the same run (not timed tests)."""

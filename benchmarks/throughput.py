@@ -1,0 +1,93 @@
+"""Throughput on the same jammed full channel (P0 = 102 kPa): YADE with the Brake law, its elastic
+switch and YADE's own Hertz-Mindlin, with 1 and 2 threads, against LAMMPS Hertz on one core, all
+measured in this run. Prints a table (steps/s, granule-steps/s, ratio to LAMMPS, where YADE's time
+goes) and writes results/benchmark/throughput.{csv,md}.
+
+    python3 -m benchmarks.throughput [--steps 5000]
+"""
+
+import argparse
+import json
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from crosscheck.lammps_run import LMP, input_script, write_data
+from contact_law import Material
+from yade_scripts.params import JamParams
+from yade_scripts.provenance import ROOT, WORK, atomic_write_text
+
+YADE = ROOT / "bin" / "yade"
+
+
+def state(law: str) -> Path:
+    jam = JamParams(P0=102e3, law=law)
+    directory = WORK / "states" / jam.key
+    subprocess.run([str(YADE), "-n", "-j1", "-x", "yade_scripts/run.py", "--jam_only", "--P0", "102e3", "--law", law,
+                    "--states", str(WORK / "states")], cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+    return directory
+
+
+def yade(state_dir, law, threads, steps):
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "out.json"
+        subprocess.run([str(YADE), "-n", f"-j{threads}", "-x", "benchmarks/yade_steps.py", str(state_dir), law,
+                        str(steps), str(out)], cwd=ROOT, check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)
+        return json.loads(out.read_text())
+
+
+def lammps(state_dir, steps):
+    network = dict(np.load(state_dir / "network.npz"))
+    with tempfile.TemporaryDirectory() as tmp:
+        write_data(network, Path(tmp) / "data.lmp")
+        script = input_script(network, Material.brass260(), 10.0, 1e-7, steps, record_every=10 * steps,
+                              skin=0.2 * network["radius"].min())
+        script = script.replace("fix out all ave/time 1 1 1 c_fp c_ke file forces.txt\n", "")
+        (Path(tmp) / "in.bench").write_text(script)
+        t0 = time.perf_counter()
+        subprocess.run([LMP, "-in", "in.bench", "-log", "none", "-screen", "none"], cwd=tmp, check=True)
+        return time.perf_counter() - t0
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python3 -m benchmarks.throughput", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--steps", type=int, default=5000)
+    a = p.parse_args(argv)
+    hertz_state, brake_state = state("hertz"), state("brake")
+    # LAMMPS once for its start-up, then timed for the steps: the difference of two run lengths
+    t_short, t_long = lammps(hertz_state, 100), lammps(hertz_state, 100 + a.steps)
+    lmp_rate = a.steps / (t_long - t_short)
+    rows = [{"engine": "LAMMPS", "law": "hertz", "threads": 1, "steps_per_s": lmp_rate}]
+    for threads in (1, 2):
+        for law, st in (("brake", brake_state), ("elastic", hertz_state), ("mindlin", hertz_state)):
+            r = yade(st, law, threads, a.steps)
+            total = sum(r["engine_s"].values())
+            rows.append({"engine": "YADE", "law": law, "threads": threads, "steps_per_s": r["steps_per_s"],
+                         **{f"share_{k}": v / total for k, v in r["engine_s"].items()}})
+    granules = 1375
+    table = pd.DataFrame(rows)
+    table["granule_steps_per_s"] = table.steps_per_s * granules
+    table["ratio_to_lammps"] = table.steps_per_s / lmp_rate
+    out = WORK / "results" / "benchmark"
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "throughput.csv", table.to_csv(index=False))
+    shares = [c for c in table.columns if c.startswith("share_")]
+    lines = [f"Throughput, full channel (1375 granules), P0 = 102 kPa, u_p = 10 m/s, dt = 1e-7 s, {a.steps} steps",
+             "", "| engine | law | threads | steps/s | granule-steps/s | / LAMMPS | " +
+             " | ".join(s[6:] for s in shares) + " |", "|" + "---|" * (6 + len(shares))]
+    for _, r in table.iterrows():
+        lines.append(f"| {r.engine} | {r.law} | {r.threads} | {r.steps_per_s:.0f} | {r.granule_steps_per_s:.3g} | "
+                     f"{r.ratio_to_lammps:.2f} | " + " | ".join("" if pd.isna(r[s]) else f"{r[s]:.0%}" for s in shares) + " |")
+    text = "\n".join(lines) + "\n"
+    atomic_write_text(out / "throughput.md", text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,56 @@
+"""Time YADE steps of an impact from a cached state, without recording. Runs inside YADE.
+
+    bin/yade -n -jT -x benchmarks/yade_steps.py STATE_DIR LAW STEPS OUT.json
+LAW: brake (the plugin), elastic (its Hertz switch), mindlin (YADE's own Hertz-Mindlin, no friction).
+"""
+
+import json
+import sys
+import time
+
+from yade import wrapper
+
+from yade_scripts import scene
+from yade_scripts.jam import load_state
+from yade_scripts.laws import brake_law
+
+O = wrapper.Omega()
+
+
+def use_mindlin():
+    mat = O.materials[0]
+    fm = wrapper.FrictMat(young=mat.young, poisson=mat.poisson, density=mat.density, frictionAngle=0.0)
+    O.materials.append(fm)
+    for b in O.bodies:
+        b.material = fm
+    loop = [e for e in O.engines if isinstance(e, wrapper.InteractionLoop)][0]
+    loop.physDispatcher.functors = [wrapper.Ip2_FrictMat_FrictMat_MindlinPhys()]
+    loop.lawDispatcher.functors = [wrapper.Law2_ScGeom_MindlinPhys_Mindlin()]
+    O.interactions.clear()
+
+
+def main(state_dir, law, steps, out):
+    load_state(state_dir)
+    if law == "mindlin":
+        use_mindlin()
+    else:
+        brake_law().elastic = (law == "elastic")
+    scene.newton().damping = 0.0
+    O.dt = 1e-7
+    O.bodies[scene.LEFT].state.vel = (10.0, 0, 0)
+    O.run(200, True)  # warm-up: contacts made, caches filled
+    O.timingEnabled = True
+    for e in O.engines:
+        e.execTime, e.execCount = 0, 0
+    t0 = time.perf_counter()
+    O.run(steps, True)
+    wall = time.perf_counter() - t0
+    engines = {type(e).__name__: e.execTime * 1e-9 for e in O.engines}
+    with open(out, "w") as f:
+        json.dump({"law": law, "steps": steps, "wall_s": wall, "steps_per_s": steps / wall,
+                   "granules": len(O.bodies) - scene.FIRST_GRANULE, "contacts": len(O.interactions),
+                   "engine_s": engines}, f)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4])
