@@ -6,6 +6,7 @@
 #   make plugin     rebuild only the contact-law plugin (seconds)
 #   make progress   runs done, running and left of CAMPAIGN
 #   make crosscheck YADE against LAMMPS (Hertz impacts at P0 = 102 kPa, u_p = 0.8 and 70 m/s)
+#   make benchmark  steps per second of YADE's laws and of LAMMPS on the same jammed channel
 #   make batch-table / make slurm    the campaign as a yade-batch table / a SLURM job-array script
 # Variables: CAMPAIGN (default: default), JOBS (parallel runs, default: cores), WORK (where states,
 # runs and results go, default: here), YADE_CACHE (where YADE is built, default ~/.cache/brake-shock).
@@ -34,7 +35,7 @@ YADE         := $(TOP)/bin/yade
 WORK         ?= $(TOP)
 export SHOCK_WORKDIR := $(abspath $(WORK))
 
-.PHONY: setup deps yade plugin test clean campaign campaign-runs progress batch-table slurm crosscheck
+.PHONY: setup deps yade plugin test clean campaign campaign-runs progress batch-table slurm crosscheck benchmark
 .DELETE_ON_ERROR:
 
 setup: deps yade plugin bin/yade bin/yade-batch
@@ -88,6 +89,10 @@ progress:
 # YADE's Hertz impacts against LAMMPS, and the plugin's elastic law against YADE's own Hertz law
 crosscheck: setup
 	@$(PYTHON) -m crosscheck
+
+# throughput of YADE (Brake, elastic switch, YADE's Hertz-Mindlin; 1 and 2 threads) against LAMMPS
+benchmark: setup
+	@$(PYTHON) -m benchmarks.throughput
 
 batch-table slurm:
 	@mkdir -p $(SHOCK_WORKDIR)/results/$(CAMPAIGN)

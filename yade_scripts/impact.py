@@ -9,6 +9,7 @@ off). Output: one directory with params.json, series.npz, log.txt and summary.js
 """
 
 import dataclasses
+import math
 import time
 from pathlib import Path
 
@@ -66,14 +67,17 @@ class Recorder:
         wall = np.isinf(r1) | np.isinf(r2)
         return self.max_overlap_fraction * np.where(wall, 2 * np.minimum(r1, r2), r1 + r2)
 
-    def record(self):
+    def record(self, during_step=False):
+        """One record. during_step: called by a PyRunner after the integrator, where O.iter and
+        O.time still name the step being finished."""
         start = time.perf_counter()
+        ahead = 1 if during_step else 0
         pos, vel, _, _ = scene.granule_arrays()
         c = self.law.contactArrays()
         d = np.asarray(c["d"])
         limit = self.overlap_limit(np.asarray(c["id1"], dtype=int), np.asarray(c["id2"], dtype=int))
         ke = float(0.5 * np.sum(self.mass * np.sum(vel**2, axis=1)))
-        row = {"t": O.time - self.t0, "step": O.iter - self.iter0, "x_piston": scene.wall_faces()[0],
+        row = {"t": O.time + ahead * O.dt - self.t0, "step": O.iter + ahead - self.iter0, "x_piston": scene.wall_faces()[0],
                "F_piston": -O.forces.f(scene.LEFT)[0], "W": self.probe.work, "KE": ke,
                "U": self.law.elasticEnergy(), "E_p": self.law.totalPlasticDissipation() - self.E_p0,
                "n_contacts": len(d), "n_new": int(np.sum(~np.isin(self.pair_keys(c), self.initial_keys))),
@@ -160,30 +164,43 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
 
     x_right = scene.wall_faces()[1]
     steps_per_record = max(1, int(round(params.record_interval / params.dt)))
-    reason, status, t0 = None, "ok", time.time()
+    outcome = {"reason": None, "status": "ok"}
+
+    def check():
+        """Record, then stop the run (after this step) if it is done or blown up."""
+        row, pos, vel = recorder.record(during_step=True)
+        reason, status = None, "ok"
+        err = recorder.balance_error(row)
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
+            reason, status = blow_up_cause(params, "non-finite positions or velocities"), "blown-up"
+        elif row["max_overlap_ratio"] > 1.0:
+            reason, status = blow_up_cause(params, f"an overlap exceeds {params.overlap_limit:g} of the contact's "
+                                                   f"diameter, where the law stops being meaningful"), "blown-up"
+        elif abs(err) > params.energy_tol and row["W"] > 1e-3 * abs(recorder.U0) + 1e-9:
+            reason, status = blow_up_cause(params, f"energy balance off by {err:.1%} of the piston work"), "blown-up"
+        elif np.any(pos[vel[:, 0] > params.v_front, 0] > x_right - params.far_zone):
+            reason = f"front reached {params.far_zone:g} m from the right wall"
+        elif row["t"] >= params.t_max - 0.5 * params.dt:
+            reason = f"time limit t_max = {params.t_max:g} s"
+        if reason is not None:
+            outcome.update(reason=reason, status=status)
+            O.stopAtIter = O.iter + 1  # the loop stops when this step ends
+        elif len(recorder.columns["t"]) % 20 == 0:
+            log(f"impact: t {row['t']:.4g} s, step {row['step']}, W {row['W']:.4g} J, "
+                f"balance {err:+.2e}, max v_x {vel[:, 0].max():.3g} m/s")
+
+    # one O.run for the whole impact, the recorder called by a PyRunner: O.run(n, wait=True) in a
+    # loop would wait in 40 ms slices, which cost a third of the run
+    import builtins
+    builtins._impact_check = check  # PyRunner commands run in the global namespace
+    # first at the end of step O.iter + n - 1, i.e. after n steps, then every n steps
+    O.engines = O.engines + [wrapper.PyRunner(iterPeriod=steps_per_record, command="_impact_check()",
+                                              firstIterRun=O.iter + steps_per_record - 1)]
+    t0 = time.time()
     recorder.record()
-    try:
-        while reason is None:
-            O.run(steps_per_record, True)
-            row, pos, vel = recorder.record()
-            if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
-                raise BlowUp(blow_up_cause(params, "non-finite positions or velocities"))
-            if row["max_overlap_ratio"] > 1.0:
-                raise BlowUp(blow_up_cause(params, f"an overlap exceeds {params.overlap_limit:g} of the "
-                                                   f"contact's diameter, where the law stops being meaningful"))
-            err = recorder.balance_error(row)
-            if abs(err) > params.energy_tol and row["W"] > 1e-3 * abs(recorder.U0) + 1e-9:
-                raise BlowUp(blow_up_cause(params, f"energy balance off by {err:.1%} of the piston work"))
-            moving = vel[:, 0] > params.v_front
-            if np.any(pos[moving, 0] > x_right - params.far_zone):
-                reason = f"front reached {params.far_zone:g} m from the right wall"
-            elif row["t"] >= params.t_max:
-                reason = f"time limit t_max = {params.t_max:g} s"
-            if len(recorder.columns["t"]) % 20 == 0:
-                log(f"impact: t {row['t']:.4g} s, step {row['step']}, W {row['W']:.4g} J, "
-                    f"balance {err:+.2e}, front zone max v_x {vel[:, 0].max():.3g} m/s")
-    except BlowUp as error:
-        status, reason = "blown-up", str(error)
+    O.run(int(math.ceil(params.t_max / params.dt)) + steps_per_record, True)
+    reason, status = outcome["reason"] or f"time limit t_max = {params.t_max:g} s", outcome["status"]
+    if status != "ok":
         log(f"impact: STOPPED, {reason}")
     wall = time.time() - t0
     last = {k: v[-1] for k, v in recorder.columns.items()}
