@@ -7,8 +7,9 @@
 
 A campaign is campaigns/NAME.toml: lists P0 (Pa), u_p (m/s), law, seed; scalars dt, record_interval
 (s) and optionally far_zone (m), t_max (s); a [channel] table with yade_scripts.packing.Channel's
-fields. Everything a run depends on is in its request file (build/campaigns/NAME/KEY.json), which
-changes only when the run's parameters do: make reruns exactly the runs whose parameters changed.
+fields. Everything a run depends on is in its request file (build/campaigns/NAME/KEY.json): its
+parameters and the hash of the code that decides its numbers. The file changes only when one of
+them does, so make reruns exactly the runs whose parameters or code changed.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from pathlib import Path
 
 from yade_scripts.packing import Channel
 from yade_scripts.params import ImpactParams, JamParams
-from yade_scripts.provenance import ROOT, WORK, atomic_write_text
+from yade_scripts.provenance import ROOT, RUN_SOURCES, WORK, atomic_write_text, sources_hash
 
 IMPACT_FIELDS = ("dt", "record_interval", "t_max", "far_zone", "overlap_limit")
 
@@ -51,7 +52,9 @@ class Run:
         return [item for k, v in values.items() for item in (f"--{k}", repr(v) if isinstance(v, float) else str(v))]
 
     def request(self) -> dict:
-        return {"jam": self.jam.as_dict(), "impact": dataclasses.asdict(self.impact)}
+        """Everything the run depends on, the code included: a change to any of it reruns the run."""
+        return {"jam": self.jam.as_dict(), "impact": dataclasses.asdict(self.impact),
+                "code": sources_hash(RUN_SOURCES)}
 
 
 @dataclass(frozen=True)

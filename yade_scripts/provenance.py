@@ -15,6 +15,9 @@ WORK = Path(os.environ.get("SHOCK_WORKDIR", str(ROOT))).resolve()
 STATE_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brass260.json",
                  "contact_law/brake.py", "yade_scripts/laws.py", "yade_scripts/packing.py",
                  "yade_scripts/scene.py", "yade_scripts/jam.py", "yade_scripts/params.py")
+#: Sources that decide what a run records (a change reruns campaign runs).
+RUN_SOURCES = STATE_SOURCES + ("yade_scripts/impact.py", "yade_scripts/run.py", "yade_scripts/ImpactProbe.cpp",
+                               "yade_scripts/ImpactProbe.hpp")
 PLUGIN_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brass260.json",
                   "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp")
 
