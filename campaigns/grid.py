@@ -192,10 +192,12 @@ sbatch --dependency=afterok:$jam build/slurm-{campaign.name}-run.sh
 def progress(campaign: Campaign, runs_dir: Path, jobs: int = 2) -> dict:
     done, running, walls = 0, 0, []
     now = time.time()
+    requests = runs_dir.parent / "build" / "campaigns" / campaign.name
     for run in campaign.runs:
         d = runs_dir / run.key
-        summary = d / "summary.json"
-        if summary.exists():
+        summary, request = d / "summary.json", requests / f"{run.key}.json"
+        # done: a summary newer than the run's request (an older one is from other parameters or code)
+        if summary.exists() and (not request.exists() or summary.stat().st_mtime >= request.stat().st_mtime):
             done += 1
             walls.append(json.loads(summary.read_text()).get("wall_time_s") or 0.0)
         elif (d / "log.txt").exists() and now - (d / "log.txt").stat().st_mtime < 120:
