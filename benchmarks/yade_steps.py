@@ -12,27 +12,15 @@ from yade import wrapper
 
 from yade_scripts import scene
 from yade_scripts.jam import load_state
-from yade_scripts.laws import brake_law
+from yade_scripts.laws import brake_law, use_yade_hertz_mindlin
 
 O = wrapper.Omega()
-
-
-def use_mindlin():
-    mat = O.materials[0]
-    fm = wrapper.FrictMat(young=mat.young, poisson=mat.poisson, density=mat.density, frictionAngle=0.0)
-    O.materials.append(fm)
-    for b in O.bodies:
-        b.material = fm
-    loop = [e for e in O.engines if isinstance(e, wrapper.InteractionLoop)][0]
-    loop.physDispatcher.functors = [wrapper.Ip2_FrictMat_FrictMat_MindlinPhys()]
-    loop.lawDispatcher.functors = [wrapper.Law2_ScGeom_MindlinPhys_Mindlin()]
-    O.interactions.clear()
 
 
 def main(state_dir, law, steps, out):
     load_state(state_dir)
     if law == "mindlin":
-        use_mindlin()
+        use_yade_hertz_mindlin()
     else:
         brake_law().elastic = (law == "elastic")
     scene.newton().damping = 0.0

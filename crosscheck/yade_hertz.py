@@ -14,7 +14,7 @@ from yade import wrapper
 
 from yade_scripts import scene
 from yade_scripts.jam import load_state
-from yade_scripts.laws import brake_law
+from yade_scripts.laws import brake_law, use_yade_hertz_mindlin
 from yade_scripts.provenance import atomic_write_json
 
 O = wrapper.Omega()
@@ -33,16 +33,7 @@ def main(state_dir, out):
     scene.newton().damping = 0.0
     O.dt = 1e-15  # forces at (practically) the loaded positions
     plugin = contact_forces()
-    mat = O.materials[0]
-    fm = wrapper.FrictMat(young=mat.young, poisson=mat.poisson, density=mat.density, frictionAngle=0.0)
-    O.materials.append(fm)
-    for b in O.bodies:
-        b.material = fm
-    loop = [e for e in O.engines if isinstance(e, wrapper.InteractionLoop)][0]
-    loop.geomDispatcher.functors = [wrapper.Ig2_Sphere_Sphere_ScGeom(), wrapper.Ig2_Box_Sphere_ScGeom(hertzian=True)]
-    loop.physDispatcher.functors = [wrapper.Ip2_FrictMat_FrictMat_MindlinPhys()]
-    loop.lawDispatcher.functors = [wrapper.Law2_ScGeom_MindlinPhys_Mindlin()]
-    O.interactions.clear()  # the collider finds the contacts again, with the new functors
+    use_yade_hertz_mindlin()
     mindlin = contact_forces()
     common = sorted(set(plugin) & set(mindlin))
     F_plugin = np.array([plugin[k] for k in common])

@@ -39,3 +39,20 @@ def brake_law(omega=None):
                 if isinstance(law, wrapper.Law2_ScGeom_BrakePhys_Brake):
                     return law
     raise LookupError("the scene has no Law2_ScGeom_BrakePhys_Brake in an InteractionLoop")
+
+
+def use_yade_hertz_mindlin(omega=None):
+    """Replace the plugin by YADE's own Hertz law (Ip2_FrictMat_FrictMat_MindlinPhys with
+    Law2_ScGeom_MindlinPhys_Mindlin, zero friction) on the same bodies: the independent reference
+    of the elastic switch. Interactions are cleared, so the next step makes them anew."""
+    omega = omega or wrapper.Omega()
+    mat = omega.materials[0]
+    fm = wrapper.FrictMat(young=mat.young, poisson=mat.poisson, density=mat.density, frictionAngle=0.0)
+    omega.materials.append(fm)
+    for b in omega.bodies:
+        b.material = fm
+    loop = [e for e in omega.engines if isinstance(e, wrapper.InteractionLoop)][0]
+    loop.geomDispatcher.functors = [wrapper.Ig2_Sphere_Sphere_ScGeom(), wrapper.Ig2_Box_Sphere_ScGeom(hertzian=True)]
+    loop.physDispatcher.functors = [wrapper.Ip2_FrictMat_FrictMat_MindlinPhys()]
+    loop.lawDispatcher.functors = [wrapper.Law2_ScGeom_MindlinPhys_Mindlin()]
+    omega.interactions.clear()
