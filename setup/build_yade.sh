@@ -33,6 +33,8 @@ if [ ! -f "$root/$tarball" ] || ! echo "$sha256  $root/$tarball" | sha256sum -c 
     echo "setup: fetching $tarball from Debian's trixie source index"
     apt-get "${apt_opts[@]}" -qq update || true
     (cd "$apt_dir" && apt-get "${apt_opts[@]}" -qq source --download-only "yade=$debian_version" >/dev/null 2>&1 || true)
+    # a later Debian revision ships the same orig tarball: try the current one too (the SHA-256 decides)
+    [ -f "$apt_dir/$tarball" ] || (cd "$apt_dir" && apt-get "${apt_opts[@]}" -qq source --download-only yade >/dev/null 2>&1 || true)
     if [ ! -f "$apt_dir/$tarball" ]; then
         echo "setup: ERROR: could not download $tarball (deb-src trixie, yade=$debian_version)." >&2
         echo "       Is deb.debian.org reachable? Place the tarball at $root/$tarball to build offline." >&2
