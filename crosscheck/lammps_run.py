@@ -125,6 +125,8 @@ def run(state_dir: Path, yade_run_dir: Path, out_dir: Path, log=print) -> dict:
               "mass": network["mass"], "radius": network["radius"], "x_right": float(network["faces"][1]),
               "u_p": u_p, "dt": dt}
     np.savez_compressed(out_dir / "series.npz", **series)
+    for raw in ("dump.txt", "forces.txt"):  # their content is in series.npz now (100 MB of text for the full channel)
+        (out_dir / raw).unlink()
     lmp_version = (out_dir / "lammps.log").read_text().splitlines()[0].strip()
     atomic_write_json(out_dir / "params.json", {**yparams, "engine": "lammps", "lammps": lmp_version})
     summary = {"key": out_dir.name, "engine": "lammps", "status": "ok", "law": "hertz", "u_p": u_p, "dt": dt,
