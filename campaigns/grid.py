@@ -25,10 +25,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from yade_scripts.packing import Channel
-from yade_scripts.params import ImpactParams, JamParams
+from yade_scripts.params import IMPACT_OPTIONS, ImpactParams, JamParams
 from yade_scripts.provenance import ROOT, RUN_SOURCES, WORK, atomic_write_text, sources_hash
 
-IMPACT_FIELDS = ("dt", "record_interval", "t_max", "far_zone", "overlap_limit")
 
 
 @dataclass(frozen=True)
@@ -48,7 +47,7 @@ class Run:
         """Command-line arguments of yade_scripts/run.py for this run."""
         ch = dataclasses.asdict(self.jam.channel)
         values = {"P0": self.jam.P0, "law": self.jam.law, **ch,
-                  **{k: getattr(self.impact, k) for k in ("u_p", *IMPACT_FIELDS)}}
+                  **{k: getattr(self.impact, k) for k in ("u_p", *IMPACT_OPTIONS)}}
         return [item for k, v in values.items() for item in (f"--{k}", repr(v) if isinstance(v, float) else str(v))]
 
     def request(self) -> dict:
@@ -80,7 +79,7 @@ def load(name_or_path) -> Campaign:
         raise FileNotFoundError(f"no campaign file {path}")
     spec = tomllib.loads(path.read_text())
     channel = Channel(**spec.get("channel", {}), seed=0)
-    impact_extra = {k: spec[k] for k in IMPACT_FIELDS if k in spec}
+    impact_extra = {k: spec[k] for k in IMPACT_OPTIONS if k in spec}
     runs = []
     for P0, law, seed, u_p in itertools.product(spec["P0"], spec["law"], spec["seed"], spec["u_p"]):
         jam = JamParams(P0=float(P0), law=law, channel=dataclasses.replace(channel, seed=int(seed)))

@@ -64,12 +64,11 @@ def main(argv=None):
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--P0", type=float, default=102e3)
     p.add_argument("--u_p", type=float, nargs="+", default=[0.8, 70.0])
-    p.add_argument("--n_granules", type=int, default=1375)
-    p.add_argument("--width", type=float, default=0.4)
-    p.add_argument("--length", type=float, default=4.0)
-    p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--record_interval", type=float, default=1e-5)
-    p.add_argument("--far_zone", type=float, default=0.2)
+    channel = Channel()  # defaults of the study, written once in the parameter classes
+    for name in ("n_granules", "width", "length", "seed"):
+        p.add_argument(f"--{name}", type=type(getattr(channel, name)), default=getattr(channel, name))
+    for name in ("record_interval", "far_zone"):
+        p.add_argument(f"--{name}", type=float, default=getattr(ImpactParams, name))
     p.add_argument("--out", default=None, help="default: results/crosscheck")
     a = p.parse_args(argv)
     work = WORK
@@ -82,7 +81,7 @@ def main(argv=None):
         impact = ImpactParams(u_p=u_p, record_interval=a.record_interval, far_zone=a.far_zone)
         ydir = yade_run(jam, impact, work)
         state_dir = Path(json.loads((ydir / "params.json").read_text())["state_dir"])
-        ldir = work / "crosscheck" / f"{ydir.name}~engine=lammps"
+        ldir = work / "runs" / f"{ydir.name}~engine=lammps"  # beside the YADE run, out of git
         lammps_run.run(state_dir, ydir, ldir)
         rows.append({"P0": a.P0, **compare(ydir, ldir)})
         pairs.append((ydir, ldir))

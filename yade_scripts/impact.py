@@ -2,10 +2,11 @@
 
 Runs inside YADE. The left wall moves right at u_p, no damping, fixed time step (NVE). Every
 record_interval the recorder stores per granule x, y, v_x, v_y and the scene's scalars; the piston
-work W is summed every step by the ImpactProbe engine (yade_scripts/ImpactProbe.cpp). The run stops by itself when the front (v_x above v_front) reaches the
-far zone next to the right wall, or at t_max, and stops with a message naming the likely cause when
-it blows up (a non-finite state, an overlap past a quarter diameter, or an energy balance that is
-off). Output: one directory with params.json, series.npz, log.txt and summary.json.
+work W is summed every step by the ImpactProbe engine (yade_scripts/ImpactProbe.cpp). The run stops
+by itself when the front (v_x above v_front) reaches the far zone next to the right wall, or at
+t_max, and stops with a message naming the likely cause when it blows up (a non-finite state, an
+overlap past a quarter of the contact's diameter, or an energy balance that is off). Output: one
+directory with params.json, series.npz, log.txt and summary.json.
 """
 
 import dataclasses

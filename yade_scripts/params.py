@@ -14,6 +14,8 @@ from yade_scripts.packing import Channel
 
 LAWS = ("hertz", "brake")
 DEFAULT_CHANNEL = Channel()
+#: ImpactParams fields that runs take as options (run.py, campaign files).
+IMPACT_OPTIONS = ("dt", "record_interval", "t_max", "far_zone", "overlap_limit")
 #: Largest piston speed for which the law is meaningful (overlaps below a quarter diameter), SPEC 2.
 U_P_MAX = 150.0
 

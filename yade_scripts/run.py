@@ -8,6 +8,7 @@ Exit status: 0 done, 1 bad input, 2 blown up.
 """
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -16,11 +17,12 @@ from pathlib import Path
 from yade_scripts import packing as pk
 from yade_scripts.impact import BlowUp, run
 from yade_scripts.jam import jammed_state
-from yade_scripts.params import ImpactParams, JamParams
+from yade_scripts.params import IMPACT_OPTIONS, ImpactParams, JamParams
 
-DEFAULTS = dict(P0=102e3, u_p=10.0, law="brake", seed=1, n_granules=1375, width=0.4, length=4.0,
-                d_small=0.02, d_big=0.04, big_fraction=2 / 3, dt=1e-7, record_interval=1e-5,
-                t_max=0.05, far_zone=0.2, overlap_limit=0.25, states="states", runs="runs", jam_only=False)
+# the defaults are those of the parameter classes, so they are written in one place
+DEFAULTS = dict(P0=102e3, u_p=10.0, law=JamParams.law, **dataclasses.asdict(pk.Channel()),
+                **{k: getattr(ImpactParams, k) for k in IMPACT_OPTIONS},
+                states="states", runs="runs", jam_only=False)
 
 
 def parse(argv):
@@ -42,12 +44,10 @@ def parse(argv):
 def main(argv):
     a = parse(argv)
     try:
-        channel = pk.Channel(width=a.width, length=a.length, d_small=a.d_small, d_big=a.d_big,
-                             n_granules=a.n_granules, big_fraction=a.big_fraction, seed=a.seed)
+        channel = pk.Channel(**{f.name: getattr(a, f.name) for f in dataclasses.fields(pk.Channel)})
         jam_params = JamParams(P0=a.P0, law=a.law, channel=channel)
         impact_params = None if a.jam_only else ImpactParams(
-            u_p=a.u_p, dt=a.dt, record_interval=a.record_interval, t_max=a.t_max, far_zone=a.far_zone,
-            overlap_limit=a.overlap_limit)
+            u_p=a.u_p, **{k: getattr(a, k) for k in IMPACT_OPTIONS})
     except ValueError as error:  # before any work
         print(f"run: bad input: {error}", file=sys.stderr)
         return 1

@@ -52,15 +52,13 @@ def newton():
     raise LookupError("the scene has no NewtonIntegrator")
 
 
-_probe = None
+_READER = wrapper.ImpactProbe()  # not an engine of the scene: only its granuleArrays is used
 
 
 def granule_arrays():
     """Positions (n, 2), velocities (n, 2), masses (n,) and radii (n,) of the granules, read in
     one C++ pass (ImpactProbe.granuleArrays) rather than a Python loop over bodies."""
-    global _probe
-    _probe = _probe or wrapper.ImpactProbe()
-    a = _probe.granuleArrays(FIRST_GRANULE)
+    a = _READER.granuleArrays(FIRST_GRANULE)
     return (np.column_stack([a["x"], a["y"]]), np.column_stack([a["vx"], a["vy"]]), np.asarray(a["mass"]),
             np.asarray(a["radius"]))
 
