@@ -7,6 +7,8 @@
 #   make progress   runs done, running and left of CAMPAIGN
 #   make crosscheck YADE against LAMMPS (Hertz impacts at P0 = 102 kPa, u_p = 0.8 and 70 m/s)
 #   make benchmark  steps per second of YADE's laws and of LAMMPS on the same jammed channel
+#   make accuracy   time step, adaptive step, recording, rotations, width, length against the study's
+#                   setting (campaigns/accuracy.toml): errors, cost, stability map, the chosen default
 #   make batch-table / make slurm    the campaign as a yade-batch table / a SLURM job-array script
 # Variables: CAMPAIGN (default: default), JOBS (parallel runs, default: cores), WORK (where states,
 # runs and results go, default: here), YADE_CACHE (where YADE is built, default ~/.cache/brake-shock).
@@ -35,7 +37,7 @@ YADE         := $(TOP)/bin/yade
 WORK         ?= $(TOP)
 export SHOCK_WORKDIR := $(abspath $(WORK))
 
-.PHONY: setup deps yade plugin test clean campaign campaign-runs progress batch-table slurm crosscheck benchmark
+.PHONY: setup deps yade plugin test clean campaign campaign-runs progress batch-table slurm crosscheck benchmark accuracy
 .DELETE_ON_ERROR:
 
 setup: deps yade plugin bin/yade bin/yade-batch
@@ -93,6 +95,12 @@ crosscheck: setup
 # throughput of YADE (Brake, elastic switch, YADE's Hertz-Mindlin; 1 and 2 threads) against LAMMPS
 benchmark: setup
 	@$(PYTHON) -m benchmarks.throughput
+
+# speed against accuracy: the runs of campaigns/accuracy.toml, then benchmarks/accuracy.py
+accuracy: setup
+	@$(PYTHON) -m campaigns.grid make accuracy > /dev/null
+	@$(MAKE) --no-print-directory -j$(JOBS) -f Makefile -f $(SHOCK_WORKDIR)/build/campaigns/accuracy.mk campaign-runs CAMPAIGN=accuracy
+	@$(PYTHON) -m benchmarks.accuracy
 
 batch-table slurm:
 	@mkdir -p $(SHOCK_WORKDIR)/results/$(CAMPAIGN)

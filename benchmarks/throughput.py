@@ -1,7 +1,9 @@
 """Throughput on the same jammed full channel (P0 = 102 kPa): YADE with the Brake law, its elastic
 switch and YADE's own Hertz-Mindlin, with 1 and 2 threads, against LAMMPS Hertz on one core, all
 measured in this run. Prints a table (steps/s, granule-steps/s, ratio to LAMMPS, where YADE's time
-goes) and writes results/benchmark/throughput.{csv,md}.
+goes by engine), the cost of the impact probe's stability watch (every step against every 10th),
+the cost of a record against a step (before and after the probe counted contacts), and, where
+`perf` works, where the Brake step goes by function group. Writes results/benchmark/throughput.{csv,md}.
 
     python3 -m benchmarks.throughput [--steps 5000]
 """
@@ -22,6 +24,7 @@ from yade_scripts.params import JamParams
 from yade_scripts.provenance import ROOT, WORK, atomic_write_text
 
 YADE = ROOT / "bin" / "yade"
+STABILITY_PERIOD = 10  # that of the impact runs, yade_scripts/impact.py (which needs YADE to import)
 
 
 def state(law: str) -> Path:
@@ -32,12 +35,52 @@ def state(law: str) -> Path:
     return directory
 
 
-def yade(state_dir, law, threads, steps):
+def yade(state_dir, law, threads, steps, probe_period=None, prefix=()):
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out.json"
-        subprocess.run([str(YADE), "-n", f"-j{threads}", "-x", "benchmarks/yade_steps.py", str(state_dir), law,
-                        str(steps), str(out)], cwd=ROOT, check=True, stdout=subprocess.DEVNULL,
+        extra = [] if probe_period is None else [str(probe_period)]
+        subprocess.run([*prefix, str(YADE), "-n", f"-j{threads}", "-x", "benchmarks/yade_steps.py", str(state_dir),
+                        law, str(steps), str(out), *extra], cwd=ROOT, check=True, stdout=subprocess.DEVNULL,
                        stderr=subprocess.DEVNULL)
+        return json.loads(out.read_text())
+
+
+#: Function groups of a YADE step, by the symbols perf reports (first match wins).
+GROUPS = (("geometry (Ig2, ScGeom)", ("Ig2_", "ScGeom::")), ("contact law (Law2)", ("Law2_",)),
+          ("contact physics (Ip2)", ("Ip2_",)), ("impact probe", ("ImpactProbe",)),
+          ("integrator (Newton)", ("NewtonIntegrator",)), ("collider", ("Collider", "Bo1_", "Aabb")),
+          ("interaction loop, forces, dispatch", ("InteractionLoop", "Dispatcher", "ForceContainer", "Interaction",
+                                                  "sp_counted", "Body::byId", "omp_")),
+          ("python, loader, kernel (start-up)", ("_Py", "Py", "_dl_", "do_lookup", "[k]", "python")))
+
+
+def profile(state_dir, steps):
+    """Shares of the Brake step by function group, from perf's samples; None if perf fails here."""
+    with tempfile.TemporaryDirectory() as tmp:
+        data = Path(tmp) / "perf.data"
+        try:
+            yade(state_dir, "brake", 1, steps, STABILITY_PERIOD,
+                 prefix=("perf", "record", "-F", "999", "-q", "-o", str(data), "--"))
+            text = subprocess.run(["perf", "report", "-i", str(data), "--stdio", "--no-children", "--sort", "dso,sym"],
+                                  capture_output=True, text=True, check=True).stdout
+        except (OSError, subprocess.CalledProcessError):
+            return None
+    shares = dict.fromkeys([g for g, _ in GROUPS] + ["other"], 0.0)
+    for line in text.splitlines():
+        parts = line.split()
+        if not parts or not parts[0].endswith("%") or line.lstrip().startswith("#"):
+            continue
+        share, symbol = float(parts[0][:-1]) / 100, " ".join(parts[1:])
+        group = next((g for g, keys in GROUPS if any(k in symbol for k in keys)), "other")
+        shares[group] += share
+    return shares
+
+
+def record_cost(state_dir):
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "out.json"
+        subprocess.run([str(YADE), "-n", "-j1", "-x", "benchmarks/record_cost.py", str(state_dir), str(out)],
+                       cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         return json.loads(out.read_text())
 
 
@@ -70,6 +113,11 @@ def main(argv=None):
             total = sum(r["engine_s"].values())
             rows.append({"engine": "YADE", "law": law, "threads": threads, "steps_per_s": r["steps_per_s"],
                          **{f"share_{k}": v / total for k, v in r["engine_s"].items()}})
+    # the stability watch of the impact probe: every step against every STABILITY_PERIOD steps
+    for period in (None, 1, STABILITY_PERIOD):
+        r = yade(brake_state, "brake", 1, a.steps, period)
+        rows.append({"engine": "YADE", "law": "brake" + ("" if period is None else f" + probe, watch every {period}"),
+                     "threads": 1, "steps_per_s": r["steps_per_s"]})
     granules = 1375
     table = pd.DataFrame(rows)
     table["granule_steps_per_s"] = table.steps_per_s * granules
@@ -84,6 +132,16 @@ def main(argv=None):
     for _, r in table.iterrows():
         lines.append(f"| {r.engine} | {r.law} | {r.threads} | {r.steps_per_s:.0f} | {r.granule_steps_per_s:.3g} | "
                      f"{r.ratio_to_lammps:.2f} | " + " | ".join("" if pd.isna(r[s]) else f"{r[s]:.0%}" for s in shares) + " |")
+    rec = record_cost(brake_state)
+    lines += ["", f"One record ({rec['contacts']} contacts): {rec['record_s'] * 1e3:.2f} ms = "
+              f"{rec['record_s'] / rec['step_s']:.1f} steps; reading every contact's arrays and counting in numpy "
+              f"instead: {rec['record_numpy_contacts_s'] * 1e3:.2f} ms = {rec['record_numpy_contacts_s'] / rec['step_s']:.1f} "
+              f"steps (a step: {rec['step_s'] * 1e3:.3f} ms, with the probe)."]
+    shares = profile(brake_state, a.steps)
+    if shares:
+        lines += ["", "Where a Brake step goes (perf samples, 1 thread, start-up included):", "",
+                  "| function group | share |", "|---|---|"]
+        lines += [f"| {g} | {v:.0%} |" for g, v in shares.items()]
     text = "\n".join(lines) + "\n"
     atomic_write_text(out / "throughput.md", text)
     print(text)

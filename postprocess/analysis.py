@@ -17,6 +17,8 @@ from postprocess.fronts import front_curves, front_speed
 from yade_scripts.packing import STRESS_DEPTH
 
 LOWEST_THRESHOLD = 0.005  # m/s (SPEC section 4)
+#: Statuses of runs whose numbers mean nothing (yade_scripts/impact.py): analysed as empty rows.
+UNUSABLE = ("unstable", "blown-up")
 
 
 def thresholds(u_p):
@@ -112,16 +114,24 @@ def analyse(directory) -> dict:
     s, summary = run.series, run.summary
     lo, hi = run.fit_window
     row = {"key": summary["key"], "law": summary["law"], "P0_target": summary["P0_target"],
-           "P0": summary["P0"], "u_p": run.u_p, "dt": summary["dt"], "status": summary["status"],
+           "P0": summary["P0"], "u_p": run.u_p, "dt": summary["dt"],
+           "dt_safety": summary.get("dt_safety", 0.0), "status": summary["status"],
            "stop_reason": summary["stop_reason"], "steps": summary["steps"],
            "wall_time_s": summary["wall_time_s"], "t_end": summary["t_end"],
-           "yielded_fraction": summary["yielded_fraction_at_impact"],
-           "W": float(s["W"][-1]), "dEp_over_W": dissipation_ratio(s["E_p"], s["W"]),
-           "W_recorded_vs_force": float(piston_work(s["t"], s["F_piston"], run.u_p)[-1] / s["W"][-1] - 1)
-           if s["W"][-1] > 0 else np.nan,
-           "balance_error": summary["balance_error"], "max_overlap_ratio": summary["max_overlap_ratio"],
-           "dynamic_pressure": dynamic_pressure(run), "N_nc_per_m": new_contacts_per_distance(run),
-           "N_nc": int(s["n_new"][-1])}
+           "record_interval": float(run.params["impact"]["record_interval"]),
+           "free_rotations": bool(run.params["impact"].get("free_rotations", False)),
+           "width": run.width, "length": float(run.params["state"]["channel"]["length"]),
+           "kn_max": summary.get("kn_max"), "critical_dt_min": summary.get("critical_dt_min"),
+           "critical_dt_pair": summary.get("critical_dt_pair"), "dt_ratio_max": summary.get("dt_ratio_max")}
+    if summary["status"] in UNUSABLE:  # its numbers mean nothing: none is reported
+        return row
+    row.update({"yielded_fraction": summary["yielded_fraction_at_impact"],
+               "W": float(s["W"][-1]), "dEp_over_W": dissipation_ratio(s["E_p"], s["W"]),
+               "W_recorded_vs_force": float(piston_work(s["t"], s["F_piston"], run.u_p)[-1] / s["W"][-1] - 1)
+               if s["W"][-1] > 0 else np.nan,
+               "balance_error": summary["balance_error"], "max_overlap_ratio": summary["max_overlap_ratio"],
+               "dynamic_pressure": dynamic_pressure(run), "N_nc_per_m": new_contacts_per_distance(run),
+               "N_nc": int(s["n_new"][-1])})
     for j, threshold in enumerate(run.thresholds):
         fit = front_speed(s["t"], run.fronts[:, j], lo, hi)
         row[f"v_front@{threshold:g}"] = fit.speed

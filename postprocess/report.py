@@ -13,6 +13,15 @@ COLUMNS = ["law", "P0", "u_p", "status", "v_s", "v_s_err", "dEp_over_W", "dynami
            "N_nc_per_m", "yielded_fraction", "c_sound", "c_max", "steps", "wall_time_s"]
 
 
+def steps(campaign) -> str:
+    """The time step of each piston speed, e.g. '3e-06 s (u_p = 0.8 m/s), 2e-06 s (u_p = 10, 70 m/s)'."""
+    by_dt: dict = {}
+    for r in campaign.runs:
+        step = f"adaptive (safety {r.impact.dt_safety:g})" if r.impact.dt_safety else f"{r.impact.dt:g} s"
+        by_dt.setdefault(step, set()).add(r.impact.u_p)
+    return ", ".join(f"{step} (u_p = {', '.join(f'{u:g}' for u in sorted(us))} m/s)" for step, us in by_dt.items())
+
+
 def markdown_table(table: pd.DataFrame) -> str:
     t = table[COLUMNS].copy()
     t["P0"] = (t.P0 / 1e3).map("{:.1f}".format)
@@ -32,7 +41,7 @@ def write_report(campaign: Campaign, table: pd.DataFrame, figures: list[Path], o
             f"{len(campaign.runs)} runs from {len(campaign.states)} jammed states. Channel: "
             f"{first.jam.channel.length:g} m x {first.jam.channel.width:g} m, {first.jam.channel.n_granules} "
             f"granules ({first.jam.channel.d_small:g}/{first.jam.channel.d_big:g} m), seed(s) "
-            f"{sorted({r.jam.channel.seed for r in campaign.runs})}; dt = {first.impact.dt:g} s, "
+            f"{sorted({r.jam.channel.seed for r in campaign.runs})}; time step {steps(campaign)}, "
             f"recording every {first.impact.record_interval:g} s.", "",
             f"Versions: YADE {table.yade.iloc[0]}, plugin {v['plugin']}, git {v['git']} "
             f"(states built at git {', '.join(sorted(set(table.git)))}).", "",

@@ -7,8 +7,9 @@ import subprocess
 import pandas as pd
 import pytest
 
-from campaigns.grid import batch_table, load, slurm_script
+from campaigns.grid import batch_table, load, make_rules, slurm_script
 from conftest import ROOT
+from yade_scripts.params import ImpactParams
 
 
 def test_default_and_paper_grids():
@@ -30,6 +31,44 @@ def test_bad_grid_values_are_refused(tmp_path):
         load(bad)
 
 
+def test_sub_grids_make_a_union_with_one_key_per_run(tmp_path):
+    spec = tmp_path / "sweep.toml"
+    spec.write_text('P0 = [1e5]\nu_p = [1.0, 70.0]\nlaw = ["brake"]\nseed = [1]\ndt = 1e-7\n'
+                    '[[grid]]\ndt = [1e-7, 1e-6]\n'
+                    '[[grid]]\ndt_safety = [0.5]\n'
+                    '[[grid]]\ndt = 1e-6\nrecord_interval = [1e-4]\nfree_rotations = true\n')
+    campaign = load(spec)
+    keys = [r.key for r in campaign.runs]
+    assert len(keys) == 2 * (2 + 1 + 1)  # the 1e-7 run of the first grid is the base of the others
+    assert {k.split("~u_p=1mps~")[1] for k in keys if "u_p=1mps" in k} == {
+        "dt=1e-07", "dt=1e-06", "dt=auto0.5", "dt=1e-06~rec=0.0001~rot=free"}
+    free = [r for r in campaign.runs if r.impact.free_rotations]
+    assert len(free) == 2 and all(r.impact.record_interval == 1e-4 and r.impact.dt == 1e-6 for r in free)
+    assert "--free_rotations True" in " ".join(free[0].args())
+
+
+def test_a_grid_whose_keys_collide_is_refused(tmp_path):
+    spec = tmp_path / "bad.toml"  # t_max is not in the key: two runs would share a directory
+    spec.write_text('P0 = [1e5]\nu_p = [1.0]\nlaw = ["brake"]\nseed = [1]\nt_max = [0.01, 0.02]\n')
+    with pytest.raises(ValueError, match="same run key"):
+        load(spec)
+
+
+def test_impact_options_are_validated():
+    with pytest.raises(ValueError, match="dt_safety"):
+        ImpactParams(u_p=1.0, dt_safety=1.5)
+    with pytest.raises(ValueError, match="record_interval"):
+        ImpactParams(u_p=1.0, dt=1e-5, record_interval=1e-6)
+    assert ImpactParams(u_p=1.0).key("S") == "S~u_p=1mps~dt=1e-07"  # the study's setting: short key
+
+
+def test_brake_states_are_jammed_after_the_elastic_state_they_start_from(tmp_path):
+    rules = make_rules(load("default"), tmp_path)
+    brake = [line for line in rules.splitlines() if line.startswith("$(WORK)/states/P0$(E)50kPa~law$(E)brake")]
+    assert len(brake) == 1 and brake[0].endswith("$(WORK)/states/P0$(E)50kPa~law$(E)hertz~seed$(E)1~N$(E)1375"
+                                                   "~W$(E)0.4m~L$(E)4m/manifest.json")
+
+
 def test_batch_table_lists_every_run_with_quoted_strings():
     text = batch_table(load("smoke"))
     header, *rows = text.strip().splitlines()
@@ -38,6 +77,7 @@ def test_batch_table_lists_every_run_with_quoted_strings():
     assert len(rows) == 2
     values = dict(zip(names, rows[0].split()))
     assert values["law"] == "'brake'" and float(values["P0"]) == 100e3  # readParamsFromTable eval()s them
+    assert values["free_rotations"] == "False"  # a bare boolean, not the (true) string 'False'
 
 
 def test_slurm_script_runs_jams_before_runs():

@@ -96,6 +96,7 @@ def test_front_moves_away_from_the_piston_and_the_run_stops_before_reflection(im
     far = s["x"][-1] > float(s["x_right"]) - 0.05
     assert np.all(np.abs(s["vx"][-1][far]) < 0.005)
     assert summary["max_overlap_ratio"] < 1
+    assert s["n_new"][0] == 0 and s["n_new"][-1] > 0  # contacts made by the shock, counted by the probe
     for name in ("params.json", "series.npz", "log.txt", "summary.json"):
         assert (run_["dir"] / name).exists()
     params = json.loads((run_["dir"] / "params.json").read_text())
@@ -132,13 +133,30 @@ def test_corrupt_or_stale_state_is_rebuilt(impacts, workdir, tmp_path):
     assert manifest["report"]["P0"] == pytest.approx(P0, rel=0.02)
 
 
-def test_blow_up_detector_fires_for_a_large_step_and_is_silent_at_1e_7(impacts, workdir):
+def test_a_step_past_the_critical_one_is_stopped_and_gives_no_numbers(impacts, workdir):
+    from postprocess.analysis import analyse
     assert impacts["brake"]["summary"]["status"] == "ok"
-    # below the critical step of the jammed state, but far above that of the shocked contacts
-    proc = run(["--law", "brake", "--P0", P0, "--u_p", 70, "--dt", 1e-5, "--far_zone", 0.1], workdir,
-               check=False)
+    assert impacts["brake"]["summary"]["dt_ratio_max"] < 0.05  # 1e-7 s is far inside the stable range
+    # below the critical step of the jammed state (so not refused), far above that of the shock
+    proc = run(["--law", "brake", "--P0", P0, "--u_p", 70, "--dt", 2e-5, "--record_interval", 2e-5,
+                "--far_zone", 0.1], workdir, check=False)
     assert proc.returncode == 2, proc.stdout[-2000:] + proc.stderr[-2000:]
-    assert "run: blown up:" in proc.stderr and "lower dt" in proc.stderr
+    assert "run: stopped early:" in proc.stderr and "lower dt" in proc.stderr
+    (directory,) = (workdir / "runs").glob("*u_p=70mps~dt=2e-05~rec=2e-05")
+    summary = json.loads((directory / "summary.json").read_text())
+    assert summary["status"] in ("unstable", "blown-up")
+    row = analyse(directory)  # no front speed, dissipation or pressure from such a run
+    assert row["status"] == summary["status"] and "v_s" not in row and "dEp_over_W" not in row
+
+
+def test_adaptive_step_runs_far_above_1e_7_with_the_same_front(impacts, workdir):
+    proc = run(["--law", "brake", "--P0", P0, "--u_p", 10, "--dt_safety", 0.5, "--record_interval", 2e-5,
+                "--far_zone", 0.1], workdir)
+    s = summary_of(proc)
+    assert s["status"] == "ok" and s["dt_ratio_max"] < 1
+    assert s["dt_mean"] > 2e-6  # the stepper grows dt from 1e-7 to near the contacts' limit
+    assert abs(s["balance_error"]) < 0.01
+    assert s["E_p"] == pytest.approx(impacts["brake"]["summary"]["E_p"], rel=0.03)
 
 
 @pytest.mark.parametrize("args, message", [

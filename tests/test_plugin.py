@@ -116,3 +116,16 @@ def test_history_survives_save_and_load(yade_results):
     assert res["before"]["E_p"] > 0
     for key, value in res["before"].items():
         assert res["after"][key] == value, key
+
+
+def test_impact_probe_finds_the_critical_step_of_a_loaded_row(yade_results):
+    """Wall | small | big along x: the small sphere sits on both springs, the big one on one, so
+    dt_c = min(2 sqrt(m_s / (k_w + k_p)), 2 sqrt(m_b / k_p)), and k_n is Hertz's tangent 2 E* sqrt(R* d)."""
+    r = yade_results["critical_step"]
+    wall, pair = Pair.of(BRASS, R_SMALL, math.inf), Pair.of(BRASS, R_SMALL, R_BIG)
+    assert r["kn_wall"] == pytest.approx(2 * wall.E_star * math.sqrt(wall.R_star * 2e-5), rel=1e-6)
+    assert r["kn_pair"] == pytest.approx(2 * pair.E_star * math.sqrt(pair.R_star * 3e-5), rel=1e-6)
+    want = min(2 * math.sqrt(r["m_small"] / (r["kn_wall"] + r["kn_pair"])), 2 * math.sqrt(r["m_big"] / r["kn_pair"]))
+    assert r["criticalDt"] == pytest.approx(want, rel=1e-12)
+    assert r["knMax"] == max(r["kn_wall"], r["kn_pair"])
+    assert r["maxDtRatio"] == pytest.approx(r["dt"] / want, rel=1e-12)

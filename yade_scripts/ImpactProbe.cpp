@@ -3,7 +3,9 @@
 #include "ImpactProbe.hpp"
 #include <core/Omega.hpp>
 #include <core/Scene.hpp>
+#include <pkg/common/NormShearPhys.hpp>
 #include <pkg/common/Sphere.hpp>
+#include <pkg/dem/ScGeom.hpp>
 
 namespace yade { // Cannot have #include directive inside.
 
@@ -12,10 +14,93 @@ YADE_PLUGIN((ImpactProbe));
 void ImpactProbe::action()
 {
 	scene->forces.sync();
-	for (const auto id : ids) {
-		const auto& body = Body::byId(id, scene);
-		work -= scene->forces.getForce(id).dot(body->state->vel) * scene->dt;
+	if (previous.size() != ids.size()) previous.assign(ids.size(), Previous());
+	for (size_t k = 0; k < ids.size(); ++k) {
+		// the force of this step acts at the positions the last step moved the body to: the
+		// trapezoidal rule over that move, with the last step's velocity and dt
+		const Vector3r force = -scene->forces.getForce(ids[k]);
+		auto&          p     = previous[k];
+		if (p.dt > 0) work += 0.5 * (p.force + force).dot(p.vel) * p.dt;
+		p.force = force;
+		p.vel   = Body::byId(ids[k], scene)->state->vel;
+		p.dt    = scene->dt;
 	}
+	if (stabilityPeriod > 0 && scene->iter % stabilityPeriod == 0) checkStability();
+}
+
+void ImpactProbe::checkStability()
+{
+	if (!scene) scene = Omega::instance().getScene().get(); // called from Python before any step
+	const size_t n = scene->bodies->size();
+	stiffness.assign(n, Vector3r::Zero());
+	for (const auto& I : *scene->interactions) {
+		if (!I->isReal()) continue;
+		// every contact law of these scenes has NormShearPhys on ScGeom (checked casts in debug builds)
+		const auto phys = YADE_CAST<const NormShearPhys*>(I->phys.get());
+		const auto geom = YADE_CAST<const ScGeom*>(I->geom.get());
+		if (phys->kn <= 0) continue;
+		const Vector3r k = phys->kn * geom->normal.cwiseAbs2();
+		stiffness[I->getId1()] += k;
+		stiffness[I->getId2()] += k;
+		knMax = math::max(knMax, phys->kn);
+	}
+	criticalDt = std::numeric_limits<Real>::infinity();
+	for (const auto& b : *scene->bodies) {
+		if (!b || !b->isDynamic()) continue;
+		const Real K = stiffness[b->id].maxCoeff();
+		if (K > 0) criticalDt = math::min(criticalDt, 2 * math::sqrt(b->state->mass / K));
+	}
+	minCriticalDt = math::min(minCriticalDt, criticalDt);
+	maxDtRatio    = math::max(maxDtRatio, scene->dt / criticalDt);
+}
+
+void ImpactProbe::resetStability()
+{
+	criticalDt = minCriticalDt = std::numeric_limits<Real>::infinity();
+	knMax = maxDtRatio = 0;
+}
+
+namespace {
+	uint64_t pairKey(Body::id_t a, Body::id_t b)
+	{
+		if (a > b) std::swap(a, b);
+		return (uint64_t(uint32_t(a)) << 32) | uint32_t(b);
+	}
+	// a sphere's radius, infinite for any other shape (a wall)
+	Real radiusOf(const Scene* sc, Body::id_t id)
+	{
+		const auto sphere = dynamic_cast<const Sphere*>(Body::byId(id, const_cast<Scene*>(sc))->shape.get());
+		return sphere ? sphere->radius : std::numeric_limits<Real>::infinity();
+	}
+}
+
+void ImpactProbe::markContacts()
+{
+	marked.clear();
+	for (const auto& I : *Omega::instance().getScene()->interactions)
+		if (I->isReal()) marked.insert(pairKey(I->getId1(), I->getId2()));
+}
+
+boost::python::dict ImpactProbe::contactCounts(Real overlapFraction) const
+{
+	const Scene* sc = Omega::instance().getScene().get();
+	long         n = 0, fresh = 0;
+	Real         ratio = 0;
+	for (const auto& I : *sc->interactions) {
+		if (!I->isReal()) continue;
+		const auto geom = dynamic_cast<const ScGeom*>(I->geom.get());
+		if (!geom) continue;
+		++n;
+		if (!marked.count(pairKey(I->getId1(), I->getId2()))) ++fresh;
+		const Real r1 = radiusOf(sc, I->getId1()), r2 = radiusOf(sc, I->getId2());
+		const Real diameter = (std::isinf(r1) || std::isinf(r2)) ? 2 * math::min(r1, r2) : r1 + r2;
+		ratio = math::max(ratio, geom->penetrationDepth / (overlapFraction * diameter));
+	}
+	boost::python::dict out;
+	out["n_contacts"]        = n;
+	out["n_new"]             = fresh;
+	out["max_overlap_ratio"] = ratio;
+	return out;
 }
 
 boost::python::dict ImpactProbe::granuleArrays(Body::id_t first) const

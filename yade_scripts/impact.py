@@ -7,6 +7,11 @@ by itself when the front (v_x above v_front) reaches the far zone next to the ri
 t_max, and stops with a message naming the likely cause when it blows up (a non-finite state, an
 overlap past a quarter of the contact's diameter, or an energy balance that is off). Output: one
 directory with params.json, series.npz, log.txt and summary.json.
+
+Status of a run: "ok"; "beyond-law" (stopped when an overlap passed the law's range: what it
+recorded is analysed, flagged); "unstable" (the step exceeded the critical step of the contacts
+reached, found every step by the probe) and "blown-up" (non-finite state, energy balance off): no
+number of these is analysed.
 """
 
 import dataclasses
@@ -27,46 +32,38 @@ from yade_scripts.provenance import atomic_write_json, versions
 O = wrapper.Omega()
 
 
+#: Steps between two checks of the critical step (benchmarks/throughput.py measures the cost).
+STABILITY_PERIOD = 10
+#: Steps after impact before the energy balance is judged.
+BALANCE_AFTER_STEPS = 20
+
+
 class BlowUp(RuntimeError):
     """The integration failed; the message names the likely cause."""
 
 
 class Recorder:
-    """Frames of the granules and the scalars of the scene; W is summed every step by the probe."""
+    """Frames of the granules and the scalars of the scene. The probe (C++) sums W every step and
+    counts the contacts at each record; the law's per-contact arrays are read only for the
+    force-chain snapshots (every 10th record), which keeps a record near a step's cost."""
 
     def __init__(self, probe, max_overlap_fraction):
-        self.probe = probe  # sums the piston work every step, in C++
+        self.probe = probe
         self.max_overlap_fraction = max_overlap_fraction
         self.t0, self.iter0 = O.time, O.iter  # the moment of impact
-        law = brake_law()
-        self.law = law
+        self.law = brake_law()
         _, _, self.mass, self.radius = scene.granule_arrays()
-        c = law.contactArrays()
-        self.n_bodies = len(O.bodies)
-        self.initial_keys = self.pair_keys(c)
-        self.E_p0 = law.totalPlasticDissipation()
+        probe.markContacts()  # new contacts are those whose pair is not in contact now
+        self.E_p0 = self.law.totalPlasticDissipation()
         self.KE0 = scene.kinetic_energy()
-        self.U0 = law.elasticEnergy()
-        self.at_impact = {k: np.asarray(v) for k, v in c.items()}
-        self.columns = {k: [] for k in ("t", "step", "x_piston", "F_piston", "W", "KE", "U", "E_p",
-                                        "n_contacts", "n_new", "n_yielded", "max_overlap_ratio")}
+        self.U0 = self.law.elasticEnergy()
+        self.at_impact = {k: np.asarray(v) for k, v in self.law.contactArrays().items()}
+        self.columns = {k: [] for k in ("t", "step", "dt", "x_piston", "F_piston", "W", "KE", "U", "E_p",
+                                        "n_contacts", "n_new", "max_overlap_ratio")}
         self.frames = {k: [] for k in ("x", "y", "vx", "vy")}
-        self.snapshots = {k: [] for k in ("frame", "id1", "id2", "F")}  # force chains, every 10th record
+        # force chains and yielded contacts, every 10th record
+        self.snapshots = {k: [] for k in ("frame", "id1", "id2", "F", "yielded")}
         self.seconds = 0.0
-        body_radius = np.full(self.n_bodies, np.inf)
-        body_radius[scene.FIRST_GRANULE:] = self.radius
-        self.body_radius = body_radius
-
-    def pair_keys(self, c):
-        return np.asarray(c["id1"], dtype=np.int64) * self.n_bodies + np.asarray(c["id2"], dtype=np.int64)
-
-    def overlap_limit(self, id1, id2):
-        """The largest meaningful overlap, a fraction (overlap_limit, SPEC: a quarter) of the
-        contact's diameter: the pair's mean diameter R1 + R2 between granules, the granule's 2R
-        against a wall (walls have infinite radius here)."""
-        r1, r2 = self.body_radius[id1], self.body_radius[id2]
-        wall = np.isinf(r1) | np.isinf(r2)
-        return self.max_overlap_fraction * np.where(wall, 2 * np.minimum(r1, r2), r1 + r2)
 
     def record(self, during_step=False):
         """One record. during_step: called by a PyRunner after the integrator, where O.iter and
@@ -74,27 +71,23 @@ class Recorder:
         start = time.perf_counter()
         ahead = 1 if during_step else 0
         pos, vel, _, _ = scene.granule_arrays()
-        c = self.law.contactArrays()
-        d = np.asarray(c["d"])
-        limit = self.overlap_limit(np.asarray(c["id1"], dtype=int), np.asarray(c["id2"], dtype=int))
         ke = float(0.5 * np.sum(self.mass * np.sum(vel**2, axis=1)))
-        row = {"t": O.time + ahead * O.dt - self.t0, "step": O.iter + ahead - self.iter0, "x_piston": scene.wall_faces()[0],
-               "F_piston": -O.forces.f(scene.LEFT)[0], "W": self.probe.work, "KE": ke,
+        F_piston = -O.forces.f(scene.LEFT)[0]
+        W = self.probe.work  # to the positions of this step's contacts, the moment of U and E_p
+        row = {"t": O.time + ahead * O.dt - self.t0, "step": O.iter + ahead - self.iter0, "dt": O.dt,
+               "x_piston": scene.wall_faces()[0], "F_piston": F_piston, "W": W, "KE": ke,
                "U": self.law.elasticEnergy(), "E_p": self.law.totalPlasticDissipation() - self.E_p0,
-               "n_contacts": len(d), "n_new": int(np.sum(~np.isin(self.pair_keys(c), self.initial_keys))),
-               "n_yielded": int(np.sum(c["yielded"])),
-               "max_overlap_ratio": float(np.max(d / limit)) if len(d) else 0.0}
+               **self.probe.contactCounts(self.max_overlap_fraction)}
         for k, v in row.items():
             self.columns[k].append(v)
         for k, v in (("x", pos[:, 0]), ("y", pos[:, 1]), ("vx", vel[:, 0]), ("vy", vel[:, 1])):
             self.frames[k].append(v.copy())
         frame = len(self.columns["t"]) - 1
         if frame % 10 == 0:
-            n = len(d)
-            self.snapshots["frame"].append(np.full(n, frame, dtype=np.int32))
-            self.snapshots["id1"].append(np.asarray(c["id1"], dtype=np.int32))
-            self.snapshots["id2"].append(np.asarray(c["id2"], dtype=np.int32))
-            self.snapshots["F"].append(np.asarray(c["F"], dtype=np.float32))
+            c = self.law.contactArrays()
+            self.snapshots["frame"].append(np.full(len(c["F"]), frame, dtype=np.int32))
+            for k, kind in (("id1", np.int32), ("id2", np.int32), ("F", np.float32), ("yielded", bool)):
+                self.snapshots[k].append(np.asarray(c[k], dtype=kind))
         self.seconds += time.perf_counter() - start
         return row, pos, vel
 
@@ -129,14 +122,14 @@ def collision_time(u_p):
 def blow_up_cause(params, reason):
     dt_crit = scene.critical_time_step()
     t_c = collision_time(params.u_p)
-    if params.dt >= dt_crit:
-        return (f"{reason}: the time step dt = {params.dt:g} s is above the critical step "
+    if O.dt >= dt_crit:
+        return (f"{reason}: the time step dt = {O.dt:g} s is above the critical step "
                 f"{dt_crit:.3g} s of the contacts now; lower dt")
-    if params.dt > t_c / 20:
-        return (f"{reason}: the time step dt = {params.dt:g} s cannot resolve a collision at "
+    if O.dt > t_c / 20:
+        return (f"{reason}: the time step dt = {O.dt:g} s cannot resolve a collision at "
                 f"u_p = {params.u_p:g} m/s (Hertz contact time {t_c:.3g} s, wants dt < {t_c / 20:.2g} s); "
                 f"lower dt")
-    return (f"{reason}: dt = {params.dt:g} s resolves collisions at u_p (contact time {t_c:.3g} s), so "
+    return (f"{reason}: dt = {O.dt:g} s resolves collisions at u_p (contact time {t_c:.3g} s), so "
             f"the piston speed u_p = {params.u_p:g} m/s is likely too strong for the model")
 
 
@@ -157,14 +150,25 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
     O.dt = params.dt
     piston = O.bodies[scene.LEFT]
     piston.state.vel = (params.u_p, 0, 0)
-    probe = wrapper.ImpactProbe(ids=[scene.LEFT])
+    if params.free_rotations:
+        for body in O.bodies:
+            if body.id >= scene.FIRST_GRANULE:
+                body.state.blockedDOFs = "zXY"  # in-plane motion and spin about z
+    steps_per_record = max(1, int(round(params.record_interval / params.dt)))
+    # the watch runs at least once between two records, where the stop rules look at it
+    probe = wrapper.ImpactProbe(ids=[scene.LEFT], stabilityPeriod=min(STABILITY_PERIOD, steps_per_record))
+    # the stepper and the probe after the forces of the step, before the motion
     engines = list(O.engines)
-    engines.insert(engines.index(newton), probe)  # after the forces of the step, before the motion
+    if params.dt_safety > 0:
+        engines.insert(engines.index(newton), wrapper.GlobalStiffnessTimeStepper(
+            timestepSafetyCoefficient=params.dt_safety, timeStepUpdateInterval=1, defaultDt=params.dt,
+            previousDt=params.dt))
+    engines.insert(engines.index(newton), probe)
     O.engines = engines
+    O.dynDt = params.dt_safety > 0
     recorder = Recorder(probe, params.overlap_limit)
 
     x_right = scene.wall_faces()[1]
-    steps_per_record = max(1, int(round(params.record_interval / params.dt)))
     outcome = {"reason": None, "status": "ok"}
 
     def check():
@@ -172,12 +176,19 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
         row, pos, vel = recorder.record(during_step=True)
         reason, status = None, "ok"
         err = recorder.balance_error(row)
-        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
+        if probe.maxDtRatio > 1:  # before anything else: past it no number means anything
+            reason, status = (f"unstable time step: dt = {O.dt:g} s exceeds the critical step "
+                              f"{probe.minCriticalDt:.3g} s of the contacts reached by t = {row['t']:.3g} s "
+                              f"(2 sqrt(m/K) of the stiffest granule); lower dt or set dt_safety"), "unstable"
+        elif not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
             reason, status = blow_up_cause(params, "non-finite positions or velocities"), "blown-up"
         elif row["max_overlap_ratio"] > 1.0:
-            reason, status = blow_up_cause(params, f"an overlap exceeds {params.overlap_limit:g} of the contact's "
-                                                   f"diameter, where the law stops being meaningful"), "blown-up"
-        elif abs(err) > params.energy_tol and row["W"] > 1e-3 * abs(recorder.U0) + 1e-9:
+            reason, status = (f"an overlap exceeds {params.overlap_limit:g} of the contact's diameter at "
+                              f"t = {row['t']:.3g} s: past it the law is not meaningful (SPEC 2), so the run "
+                              f"stops there and is flagged"), "beyond-law"
+        # judged once the first impulse is spread over a few steps: until then the half-step lead of
+        # the leapfrog's velocities (KE) over its positions (U, W) is a large share of a small W
+        elif abs(err) > params.energy_tol and row["step"] >= BALANCE_AFTER_STEPS and row["W"] > 1e-3 * abs(recorder.U0):
             reason, status = blow_up_cause(params, f"energy balance off by {err:.1%} of the piston work"), "blown-up"
         elif np.any(pos[vel[:, 0] > params.v_front, 0] > x_right - params.far_zone):
             reason = f"front reached {params.far_zone:g} m from the right wall"
@@ -195,11 +206,21 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
     import builtins
     builtins._impact_check = check  # PyRunner commands run in the global namespace
     # first at the end of step O.iter + n - 1, i.e. after n steps, then every n steps
-    O.engines = O.engines + [wrapper.PyRunner(iterPeriod=steps_per_record, command="_impact_check()",
-                                              firstIterRun=O.iter + steps_per_record - 1)]
+    if params.dt_safety > 0:  # the step changes: record by simulated time
+        runner = wrapper.PyRunner(virtPeriod=params.record_interval, command="_impact_check()")
+        runner.virtLast = O.time
+        max_steps = 10**9  # the stop rules end the run (t_max among them)
+    else:
+        runner = wrapper.PyRunner(iterPeriod=steps_per_record, command="_impact_check()",
+                                  firstIterRun=O.iter + steps_per_record - 1)
+        max_steps = int(math.ceil(params.t_max / params.dt)) + steps_per_record
+    O.engines = O.engines + [runner]
     t0 = time.time()
     recorder.record()
-    O.run(int(math.ceil(params.t_max / params.dt)) + steps_per_record, True)
+    probe.checkStability()
+    critical_dt_at_impact = probe.criticalDt
+    probe.resetStability()
+    O.run(max_steps, True)
     reason, status = outcome["reason"] or f"time limit t_max = {params.t_max:g} s", outcome["status"]
     if status != "ok":
         log(f"impact: STOPPED, {reason}")
@@ -212,9 +233,17 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
                "recorder_share": recorder.seconds / wall if wall > 0 else None,
                "W": last["W"], "balance_error": recorder.balance_error(last),
                "E_p": last["E_p"], "n_new": last["n_new"], "max_overlap_ratio": last["max_overlap_ratio"],
+               "dt_safety": params.dt_safety, "dt_mean": last["t"] / last["step"] if last["step"] else None,
+               # the stability record: the critical step of the contacts (at impact, smallest over the
+               # run), the stiffest contact and 2 sqrt(m_min / k_max) from it, the largest dt / dt_c
+               "critical_dt_at_impact": critical_dt_at_impact, "critical_dt_min": probe.minCriticalDt,
+               "kn_max": probe.knMax, "dt_ratio_max": probe.maxDtRatio,
+               "critical_dt_pair": 2 * math.sqrt(float(recorder.mass.min()) / probe.knMax) if probe.knMax > 0 else None,
                "yielded_fraction_at_impact": float(np.mean(recorder.at_impact["yielded"]))
                if len(recorder.at_impact["yielded"]) else 0.0}
-    recorder.save(out_dir / "series.npz", {"x_right": x_right, "u_p": params.u_p, "dt": params.dt})
+    saving = time.perf_counter()
+    recorder.save(out_dir / "series.npz", {"x_right": x_right, "u_p": params.u_p, "dt_initial": params.dt})
+    summary["save_s"] = time.perf_counter() - saving
     atomic_write_json(out_dir / "params.json", {"impact": dataclasses.asdict(params), "law": law,
                                                 "state": manifest["params"], "state_dir": str(state_dir),
                                                 "versions": versions()})

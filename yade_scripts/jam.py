@@ -3,11 +3,13 @@
 Runs inside YADE. Steps: random fill; compression (top and left walls inward) to P0 by energy
 minimisation of the elastic packing (yade_scripts/packing.py); in YADE, damped relaxation under the
 elastic law until the kinetic energy is at most 1e-8 J and P0 measured from the wall forces; for the
-elastoplastic law, the switch to Brake and a second relaxation. The state is saved atomically with a
+elastoplastic law, the switch to Brake and a second relaxation, starting from the cached elastic
+state of the same packing (built first if missing), so one jam serves both laws. The state is saved atomically with a
 manifest of its parameters and code version; a state whose manifest does not match, or whose file
 does not match its checksum, is rebuilt, never used.
 """
 
+import dataclasses
 import fcntl
 import json
 import math
@@ -69,21 +71,29 @@ def save_network(path, **extra):
     tmp.replace(path)
 
 
-def build_state(params: JamParams, log=print) -> dict:
-    """Fill, jam and relax in the current Omega; returns the report."""
-    material = Material.brass260()
+def build_state(params: JamParams, log=print, elastic_dir: Path | None = None) -> dict:
+    """Fill, jam and relax in the current Omega; returns the report. elastic_dir: the cached
+    elastic state of the same packing, from which a Brake state starts (the switch only)."""
     t0 = time.time()
-    fill = pk.random_fill(params.channel)
-    fill_xy = fill.xy.copy()  # the random fill, before jamming (figure 1)
-    packed, numpy_report = pk.jam(fill, material, params.P0, log=log)
-    t_min = time.time() - t0
-    scene.build(packed, elastic=True)
-    steps, ke = relax(params.ke_max, params.damping, log)
-    P, sxx, syy = scene.wall_stress(pk.STRESS_DEPTH)
-    report = {"minimisation": numpy_report, "minimisation_time_s": t_min,
-              "elastic": {"relax_steps": steps, "KE": ke, "P0": P, "sigma_xx": sxx, "sigma_yy": syy,
-                          "stress_ratio": syy / sxx, **contact_report()}}
-    log(f"jam: elastic state P0 {P:.5g} Pa, sigma_yy/sigma_xx {syy / sxx:.3f}, KE {ke:.3g} J")
+    if elastic_dir is None:
+        fill = pk.random_fill(params.channel)
+        fill_xy = fill.xy.copy()  # the random fill, before jamming (figure 1)
+        packed, numpy_report = pk.jam(fill, Material.brass260(), params.P0, log=log)
+        t_min = time.time() - t0
+        scene.build(packed, elastic=True)
+        steps, ke = relax(params.ke_max, params.damping, log)
+        P, sxx, syy = scene.wall_stress(pk.STRESS_DEPTH)
+        report = {"minimisation": numpy_report, "minimisation_time_s": t_min,
+                  "elastic": {"relax_steps": steps, "KE": ke, "P0": P, "sigma_xx": sxx, "sigma_yy": syy,
+                              "stress_ratio": syy / sxx, **contact_report()}}
+        log(f"jam: elastic state P0 {P:.5g} Pa, sigma_yy/sigma_xx {syy / sxx:.3f}, KE {ke:.3g} J")
+    else:
+        elastic = load_state(elastic_dir)
+        network = np.load(elastic_dir / "network.npz")
+        fill_xy = np.column_stack([network["fill_x"], network["fill_y"]])
+        report = {k: elastic["report"][k] for k in ("minimisation", "minimisation_time_s", "elastic")}
+        report["elastic_state"] = str(elastic_dir.name)
+        log(f"jam: starting from the elastic state {elastic_dir.name}")
     if params.law == "brake":
         brake_law().elastic = False
         steps, ke = relax(params.ke_max, params.damping, log)
@@ -97,6 +107,7 @@ def build_state(params: JamParams, log=print) -> dict:
         raise RuntimeError(f"jammed state carries {final['P0']:.5g} Pa, not P0 = {params.P0:.5g} Pa "
                            f"within {params.P_tol:.0%}")
     report["fill_xy"] = fill_xy.tolist()
+    numpy_report = report["minimisation"]
     report.update(P0=final["P0"], stress_ratio=final["stress_ratio"],
                   area_fraction=numpy_report["area_fraction"], n_granules=params.channel.n_granules,
                   wall_time_s=time.time() - t0, faces=scene.wall_faces())
@@ -129,13 +140,16 @@ def jammed_state(params: JamParams, states_dir="states", log=print) -> Path:
             return directory
         if (directory / "state.yade.gz").exists() or (directory / "manifest.json").exists():
             log(f"jam: {directory} is stale, incomplete or corrupt: rebuilding it")
-        return build_and_save(params, directory, log)
+        # a Brake state is the elastic state of the same packing after the switch: jam once for both
+        elastic = (jammed_state(dataclasses.replace(params, law="hertz"), states_dir, log)
+                   if params.law == "brake" else None)
+        return build_and_save(params, directory, log, elastic)
 
 
-def build_and_save(params: JamParams, directory: Path, log) -> Path:
+def build_and_save(params: JamParams, directory: Path, log, elastic_dir: Path | None = None) -> Path:
     """Build the state in Omega and save it; the manifest, written last, marks it complete."""
     (directory / "manifest.json").unlink(missing_ok=True)
-    report = build_state(params, log)
+    report = build_state(params, log, elastic_dir)
     fill_xy = np.asarray(report.pop("fill_xy"))
     save_network(directory / "network.npz", fill_x=fill_xy[:, 0], fill_y=fill_xy[:, 1])
     tmp = directory / f"state.{os.getpid()}.tmp.yade.gz"

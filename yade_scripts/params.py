@@ -15,7 +15,7 @@ from yade_scripts.packing import Channel
 LAWS = ("hertz", "brake")
 DEFAULT_CHANNEL = Channel()
 #: ImpactParams fields that runs take as options (run.py, campaign files).
-IMPACT_OPTIONS = ("dt", "record_interval", "t_max", "far_zone", "overlap_limit")
+IMPACT_OPTIONS = ("dt", "dt_safety", "record_interval", "t_max", "far_zone", "overlap_limit", "free_rotations")
 #: Largest piston speed for which the law is meaningful (overlaps below a quarter diameter), SPEC 2.
 U_P_MAX = 150.0
 
@@ -53,13 +53,16 @@ class JamParams:
 @dataclasses.dataclass(frozen=True)
 class ImpactParams:
     u_p: float  # m/s
-    dt: float = 1e-7  # s
+    dt: float = 1e-7  # s; with dt_safety > 0, the first step only
+    # > 0: the step is set every step by YADE's GlobalStiffnessTimeStepper with this safety coefficient
+    dt_safety: float = 0.0
     record_interval: float = 1e-5  # s
     t_max: float = 0.05  # s
     v_front: float = 0.005  # m/s, front threshold used by the stop rule
     far_zone: float = 0.2  # m, the run stops when the front gets this close to the right wall
     energy_tol: float = 0.05  # relative imbalance of W = dKE + dU + dE_p that counts as a blow-up
     overlap_limit: float = 0.25  # largest overlap / contact diameter before the run is stopped
+    free_rotations: bool = False  # let the granules rotate about z (frictionless: changes no force)
 
     def __post_init__(self):
         if not (math.isfinite(self.u_p) and 0 < self.u_p <= U_P_MAX):
@@ -69,8 +72,17 @@ class ImpactParams:
             raise ValueError(f"dt must be a positive time step in s, got {self.dt!r}")
         if not 0 < self.overlap_limit <= 1:
             raise ValueError(f"overlap_limit must be in (0, 1] (a fraction of a diameter), got {self.overlap_limit!r}")
+        if not 0 <= self.dt_safety < 1:
+            raise ValueError(f"dt_safety must be in [0, 1) (0: fixed step), got {self.dt_safety!r}")
         if not (self.record_interval >= self.dt and self.t_max > self.dt):
             raise ValueError("need record_interval >= dt and t_max > dt")
 
     def key(self, state_key: str) -> str:
-        return f"{state_key}~u_p={self.u_p:g}mps~dt={self.dt:g}"
+        """The state's key, u_p and the step, then the options that differ from their defaults."""
+        step = f"dt=auto{self.dt_safety:g}" if self.dt_safety > 0 else f"dt={self.dt:g}"
+        key = f"{state_key}~u_p={self.u_p:g}mps~{step}"
+        if self.record_interval != ImpactParams.record_interval:
+            key += f"~rec={self.record_interval:g}"
+        if self.free_rotations:
+            key += "~rot=free"
+        return key

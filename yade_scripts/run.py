@@ -4,7 +4,7 @@
     bin/yade-batch table.txt yade_scripts/run.py      (one run per line: columns named as the options)
 
 Writes runs/<key>/ (params.json, series.npz, log.txt, summary.json) and prints the summary line.
-Exit status: 0 done, 1 bad input, 2 blown up.
+Exit status: 0 done, 1 bad input, 2 stopped early (status beyond-law, unstable or blown-up in summary.json).
 """
 
 import argparse
@@ -34,11 +34,19 @@ def parse(argv):
     p = argparse.ArgumentParser(prog="yade_scripts/run.py", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     for name, default in DEFAULTS.items():
-        if isinstance(default, bool):
-            p.add_argument(f"--{name}", action="store_true", help="only build the jammed state")
+        if isinstance(default, bool):  # --flag, or --flag True/False as campaigns write it
+            p.add_argument(f"--{name}", type=_boolean, nargs="?", const=True, default=default)
         else:
             p.add_argument(f"--{name}", type=type(default), default=default)
     return p.parse_args(argv)
+
+
+def _boolean(text):
+    if text.lower() in ("1", "true", "yes"):
+        return True
+    if text.lower() in ("0", "false", "no"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected True or False, got {text!r}")
 
 
 def main(argv):
@@ -68,7 +76,7 @@ def main(argv):
             print(f"run: bad input: {error}", file=sys.stderr)
             return 1
         except BlowUp as error:
-            print(f"run: blown up: {error}", file=sys.stderr)
+            print(f"run: stopped early: {error}", file=sys.stderr)
             return 2
     print("summary: " + json.dumps(summary, default=float))
     return 0

@@ -2,7 +2,7 @@
 
     bin/yade -n -x tests/yade_drivers/two_body.py OUT.json EXPERIMENT [EXPERIMENT...]
 
-Experiments: pair_constants, prescribed_history, collisions, bad_materials, save_load.
+Experiments: pair_constants, prescribed_history, collisions, bad_materials, save_load, critical_step.
 The tests (tests/test_plugin.py) compare these numbers with the numpy law.
 """
 
@@ -201,7 +201,25 @@ def save_load():
     return {"before": saved, "after": loaded}
 
 
-EXPERIMENTS = {f.__name__: f for f in (pair_constants, prescribed_history, collisions, bad_materials, save_load)}
+def critical_step():
+    """The impact probe's stability watch on a wall | small sphere | big sphere row, loaded along x:
+    its critical step, stiffest contact and step ratio, with the contacts' kn and the masses."""
+    mat = new_scene(dt=1e-12)
+    d_wall, d_pair = 2e-5, 3e-5
+    wall = add_wall(-R_SMALL + d_wall, mat)
+    small = add_sphere(0.0, R_SMALL, mat)
+    big = add_sphere(R_SMALL + R_BIG - d_pair, R_BIG, mat)
+    probe = wrapper.ImpactProbe(ids=[wall], stabilityPeriod=1)
+    O.engines = O.engines[:-1] + [probe, O.engines[-1]]
+    O.step()
+    return {"kn_wall": phys_of(wall, small).kn, "kn_pair": phys_of(small, big).kn,
+            "m_small": O.bodies[small].state.mass, "m_big": O.bodies[big].state.mass,
+            "criticalDt": probe.criticalDt, "knMax": probe.knMax, "maxDtRatio": probe.maxDtRatio,
+            "dt": O.dt}
+
+
+EXPERIMENTS = {f.__name__: f for f in (pair_constants, prescribed_history, collisions, bad_materials, save_load,
+                                       critical_step)}
 
 if __name__ == "__main__":
     out_path, names = sys.argv[1], sys.argv[2:] or list(EXPERIMENTS)

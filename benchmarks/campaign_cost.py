@@ -1,0 +1,103 @@
+"""A campaign at its own settings against the same grid at the study's (dt = 1e-7 s), in one run:
+the wall time of each (jammed states built once beforehand, timed apart) and, run by run, the
+errors of the campaign's setting against the study's.
+
+    python3 -m benchmarks.campaign_cost [--campaign default] [--jobs 2]
+
+Both sets of runs go to build/campaign_cost/NAME/ (fresh each time); states are those of the
+campaign (states/). Writes results/NAME/campaign_cost.{csv,md}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import shutil
+import subprocess
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pandas as pd
+
+from benchmarks.accuracy import at_time
+from campaigns.grid import Run, load
+from postprocess.analysis import UNUSABLE, RunData, analyse
+from yade_scripts.provenance import ROOT, WORK, atomic_write_text
+
+STUDY = dict(dt=1e-7, dt_safety=0.0, record_interval=1e-5)
+
+
+def execute(runs: list[Run], runs_dir, states_dir, jobs: int, jam_only=False) -> float:
+    """Run them `jobs` at a time; returns the wall time (s)."""
+    def one(run: Run):
+        cmd = [str(ROOT / "bin" / "yade"), "-n", "-j1", "-x", "yade_scripts/run.py", *run.args(),
+               "--states", str(states_dir), "--runs", str(runs_dir)] + (["--jam_only"] if jam_only else [])
+        rc = subprocess.run(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode
+        if rc not in (0, 2):
+            raise RuntimeError(f"{run.key}: yade_scripts/run.py exited {rc}")
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(jobs) as pool:
+        list(pool.map(one, runs))
+    return time.perf_counter() - t0
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python3 -m benchmarks.campaign_cost", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--campaign", default="default")
+    p.add_argument("--jobs", type=int, default=2)
+    a = p.parse_args(argv)
+    campaign = load(a.campaign)
+    states = WORK / "states"
+    # elastic states first: a Brake state starts from its elastic one
+    ordered = sorted(campaign.states.values(), key=lambda r: r.jam.law != "hertz")
+    t_jam = execute(ordered, WORK / "build", states, a.jobs, jam_only=True)
+    own = list(campaign.runs)
+    study = [dataclasses.replace(r, impact=dataclasses.replace(r.impact, **STUDY)) for r in own]
+    base = WORK / "build" / "campaign_cost" / campaign.name
+    shutil.rmtree(base, ignore_errors=True)
+    walls = {}
+    for name, runs in (("campaign", own), ("study", study)):
+        print(f"campaign_cost: {len(runs)} runs at the {name}'s setting ...", flush=True)
+        walls[name] = execute(runs, base / name, states, a.jobs)
+    rows = []
+    for mine, ref in zip(own, study):
+        m, r = RunData(base / "campaign" / mine.key), RunData(base / "study" / ref.key)
+        row = {"law": mine.jam.law, "P0": mine.jam.P0, "u_p": mine.impact.u_p, "status": m.summary["status"],
+               "study_status": r.summary["status"], "wall_s": m.summary["wall_time_s"],
+               "study_wall_s": r.summary["wall_time_s"]}
+        if row["status"] not in UNUSABLE and row["study_status"] not in UNUSABLE:
+            am, ar = analyse(m.directory), analyse(r.directory)
+            t_star = min(am["t_end"], ar["t_end"])
+            xm, xr = at_time(m, t_star), at_time(r, t_star)
+            row.update(err_v_s=abs(am["v_s"] / ar["v_s"] - 1) if np.isfinite(ar["v_s"]) else np.nan,
+                       err_dEp_over_W=abs(xm["dEp_over_W"] / xr["dEp_over_W"] - 1) if mine.jam.law == "brake" else np.nan,
+                       err_p_dyn=abs(xm["p_dyn"] / xr["p_dyn"] - 1), err_balance=abs(xm["balance"] - xr["balance"]))
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    out = WORK / "results" / campaign.name
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "campaign_cost.csv", table.to_csv(index=False))
+    first = own[0].impact
+    errs = [c for c in table.columns if c.startswith("err_")]
+    lines = [f"# Campaign `{campaign.name}` at its setting against the study's, {len(own)} runs, {a.jobs} jobs", "",
+             f"Jammed states ({len(ordered)}), built once for both: {t_jam:.0f} s.", "",
+             "| setting | dt (s) | record interval (s) | wall time (s) |", "|---|---|---|---|",
+             f"| campaign | {'auto ' + format(first.dt_safety, 'g') if first.dt_safety else format(first.dt, 'g')} | "
+             f"{first.record_interval:g} | {walls['campaign']:.0f} |",
+             f"| study | 1e-07 | 1e-05 | {walls['study']:.0f} |", "",
+             f"Speed-up of the runs: **{walls['study'] / walls['campaign']:.1f}x**. Largest errors against the "
+             "study's setting over the grid: " + ", ".join(f"{c[4:]} {table[c].max():.2%}" for c in errs) + ".", "",
+             "| law | P0 (kPa) | u_p (m/s) | status | wall (s) | study wall (s) | " + " | ".join(c[4:] for c in errs) + " |",
+             "|---" * (6 + len(errs)) + "|"]
+    for r in table.itertuples():
+        lines.append(f"| {r.law} | {r.P0 / 1e3:g} | {r.u_p:g} | {r.status} | {r.wall_s:.1f} | {r.study_wall_s:.1f} | "
+                     + " | ".join("" if pd.isna(getattr(r, c)) else f"{getattr(r, c):.2%}" for c in errs) + " |")
+    text = "\n".join(lines) + "\n"
+    atomic_write_text(out / "campaign_cost.md", text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,63 @@
+"""The accuracy study's bookkeeping (benchmarks/accuracy.py): what counts as the reference, how a
+run is named, the quantities taken at a common time, and the choice of the default step."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from benchmarks.accuracy import TOLERANCE, at_time, choose, variant
+from postprocess.analysis import RunData
+from yade_scripts.packing import STRESS_DEPTH
+
+
+def synthetic_run(tmp_path, width=0.4):
+    """A run whose piston force rises linearly, F = 1e6 t, with E_p = W / 2 and an exact balance."""
+    t = np.linspace(0, 1e-3, 101)
+    u_p = 10.0
+    W = 1e6 * t**2 / 2 * u_p
+    KE, U, E_p = 0.3 * W, 0.2 * W + 5.0, 0.5 * W
+    np.savez(tmp_path / "series.npz", t=t, W=W, KE=KE, U=U, E_p=E_p, F_piston=1e6 * t)
+    (tmp_path / "params.json").write_text(json.dumps({"state": {"channel": {"width": width}}}))
+    return RunData(tmp_path)
+
+
+def test_quantities_at_a_common_time_are_the_closed_forms(tmp_path):
+    run = synthetic_run(tmp_path)
+    q = at_time(run, 5e-4)
+    assert q["dEp_over_W"] == pytest.approx(0.5, rel=1e-9)
+    assert q["balance"] == pytest.approx(0.0, abs=1e-9)
+    # mean of 1e6 t over the samples in [2.5e-4, 5e-4]: 3.75e2 N, over w D
+    assert q["p_dyn"] == pytest.approx(375.0 / (0.4 * STRESS_DEPTH), rel=1e-9)
+
+
+def row(**changes):
+    base = dict(P0_target=102e3, dt_safety=0.0, record_interval=1e-5, free_rotations=False, seed=1, width=0.4,
+                length=4.0)
+    return pd.Series({**base, **changes})
+
+
+def test_variants_are_named_by_what_they_change():
+    assert variant(row()) == "time step"
+    assert variant(row(dt_safety=0.5)) == "adaptive, safety 0.5"
+    assert variant(row(width=0.8)) == "width 0.8 m"
+    assert variant(row(record_interval=1e-4, free_rotations=True)) == "recording every 0.0001 s, free rotations"
+    assert variant(row(P0_target=350e3)) == "P0 = 350 kPa"
+
+
+def test_the_default_is_the_largest_step_below_which_every_step_is_within_tolerance():
+    rows = [  # law, u_p, dt, status, largest error, whether the reference measured a front
+        ("hertz", 1.0, 1e-7, "ok", 0.0, True), ("brake", 1.0, 1e-7, "ok", 0.0, True),
+        ("hertz", 1.0, 1e-6, "ok", 0.004, True), ("brake", 1.0, 1e-6, "beyond-law", 0.009, True),
+        ("hertz", 1.0, 2e-6, "ok", 0.002, True), ("brake", 1.0, 2e-6, "ok", 1.5 * TOLERANCE, True),
+        ("hertz", 1.0, 5e-6, "ok", 0.001, True), ("brake", 1.0, 5e-6, "ok", 0.001, True),  # too late
+        # a reference stopped before measuring: only failures count
+        ("hertz", 150.0, 1e-7, "beyond-law", 0.0, False), ("hertz", 150.0, 1e-6, "beyond-law", 0.5, False),
+        ("hertz", 150.0, 2e-6, "blown-up", np.nan, False),
+    ]
+    errors = pd.DataFrame(rows, columns=["law", "u_p", "dt", "status", "err_max", "measurable"])
+    chosen, worst = choose(errors.assign(variant="time step", wall_time_s=1.0))
+    assert chosen == {1.0: 1e-6, 150.0: 1e-6}
+    assert list(worst.failed) == [0, 0, 1, 0]
+    assert worst.err_max.iloc[2] == 1.5 * TOLERANCE  # the worst over the u_p that measured a front
