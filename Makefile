@@ -8,7 +8,8 @@
 #   make crosscheck YADE against LAMMPS (Hertz impacts at P0 = 102 kPa, u_p = 0.8 and 70 m/s)
 #   make benchmark  steps per second of YADE's laws and of LAMMPS on the same jammed channel
 #   make accuracy   time step, adaptive step, recording, rotations, width, length against the study's
-#                   setting (campaigns/accuracy.toml): errors, cost, stability map, the chosen default
+#                   setting (campaigns/accuracy.toml): errors, cost, stability map, the chosen steps;
+#                   then the default campaign at its steps and at the study's (about 35 min in all)
 #   make batch-table / make slurm    the campaign as a yade-batch table / a SLURM job-array script
 # Variables: CAMPAIGN (default: default), JOBS (parallel runs, default: cores), WORK (where states,
 # runs and results go, default: here), YADE_CACHE (where YADE is built, default ~/.cache/brake-shock).
@@ -96,11 +97,13 @@ crosscheck: setup
 benchmark: setup
 	@$(PYTHON) -m benchmarks.throughput
 
-# speed against accuracy: the runs of campaigns/accuracy.toml, then benchmarks/accuracy.py
+# speed against accuracy: the runs of campaigns/accuracy.toml, then benchmarks/accuracy.py; then
+# the default campaign at its steps and at the study's, side by side (benchmarks/campaign_cost.py)
 accuracy: setup
 	@$(PYTHON) -m campaigns.grid make accuracy > /dev/null
 	@$(MAKE) --no-print-directory -j$(JOBS) -f Makefile -f $(SHOCK_WORKDIR)/build/campaigns/accuracy.mk campaign-runs CAMPAIGN=accuracy
 	@$(PYTHON) -m benchmarks.accuracy
+	@$(PYTHON) -m benchmarks.campaign_cost --campaign default --jobs $(JOBS)
 
 batch-table slurm:
 	@mkdir -p $(SHOCK_WORKDIR)/results/$(CAMPAIGN)

@@ -55,7 +55,10 @@ def impacts(workdir):
 def test_jammed_state_carries_P0_at_rest_near_hydrostatic(impacts, law):
     report = impacts[law]["manifest"]["report"]
     final = report["brake" if law == "brake" else "elastic"]
-    assert final["P0"] == pytest.approx(P0, rel=0.02)
+    assert report["elastic"]["P0"] == pytest.approx(P0, rel=0.02)
+    assert final["P0"] == pytest.approx(P0, rel=0.03)
+    if law == "brake":  # yielded contacts relax a little under the fixed walls after the switch
+        assert -0.001 < report["brake"]["P0_drop_at_switch"] < 0.03
     assert final["KE"] <= 1e-8
     assert 0.85 < final["stress_ratio"] < 1.15
     assert 3.0 < final["coordination"] < 4.5  # frictionless discs jam near isostaticity (4)

@@ -27,7 +27,7 @@ class JamParams:
     channel: Channel = DEFAULT_CHANNEL
     ke_max: float = 1e-8  # J, kinetic energy at rest
     damping: float = 0.7  # NewtonIntegrator (non-viscous) damping while relaxing
-    P_tol: float = 0.02  # relative tolerance on P0 measured in YADE
+    P_tol: float = 0.02  # relative tolerance on the elastic state's P0 measured in YADE
 
     def __post_init__(self):
         if not (isinstance(self.P0, (int, float)) and math.isfinite(self.P0) and self.P0 > 0):
