@@ -166,18 +166,19 @@ def plot_errors(errors: pd.DataFrame, path):
     plt.close(fig)
 
 
-def plot_stability(table: pd.DataFrame, chosen: dict, path):
+def plot_stability(table: pd.DataFrame, settings: dict, path):
     fig, ax = plt.subplots(figsize=(6, 4.2))
     for law, style in (("brake", "s"), ("hertz", "o")):
         t = table[table.law == law].sort_values("u_p")
         ax.plot(t.u_p, t.largest_stable_dt, style + "-", label=f"{law}: largest step that ran")
-        ax.plot(t.u_p, t.smallest_failed_dt, style + ":", mfc="none", label=f"{law}: smallest step that failed")
+        ax.plot(t.u_p, t.smallest_failed_dt, style, ms=12, mfc="none", mew=2, ls="none",
+                label=f"{law}: smallest step that failed")
         ax.plot(t.u_p, t.critical_dt_pair, style + "--", alpha=0.6, label=f"{law}: 2 sqrt(m_min / k_max) of the reference")
+        ax.plot(t.u_p, t.critical_dt_body, style + "-.", alpha=0.6, label=f"{law}: min_i 2 sqrt(m_i / K_i) of the reference")
         ax.plot(t.u_p, t.largest_dt_within_1pct, style, ms=10, mfc="none", mec="r", ls="none",
                 label=f"{law}: largest step within 1%")
-    if chosen:
-        u = sorted(chosen)
-        ax.step(u, [chosen[k] for k in u], "k-", where="mid", lw=1, label="chosen step per u_p")
+    u = sorted(settings)
+    ax.step(u, [settings[k][0] for k in u], "k-", where="pre", lw=1, label="the campaigns' step (paper.toml)")
     ax.set(xscale="log", yscale="log", xlabel="u_p (m/s)", ylabel="time step (s)",
            title="Stability map, P0 = 102 kPa")
     ax.legend(fontsize=6)
@@ -199,7 +200,24 @@ def choose(errors: pd.DataFrame) -> tuple[dict, pd.DataFrame]:
     return per_u_p, worst.reset_index()
 
 
-def markdown(errors, stab, chosen, worst) -> str:
+def campaign_settings(name: str = "paper") -> dict:
+    """(dt, record_interval) of each piston speed of a campaign file (the settings the runs use)."""
+    return {r.impact.u_p: (r.impact.dt, r.impact.record_interval) for r in load(name).runs}
+
+
+def at_settings(errors: pd.DataFrame, settings: dict) -> pd.DataFrame:
+    """The runs made at a campaign's settings (default seed, channel and rotations), at any P0."""
+    def band(u_p):  # the settings of the slowest band at or above u_p
+        faster = [u for u in settings if u >= u_p]
+        return settings[min(faster)] if faster else (np.nan, np.nan)
+    picked = [(r.dt_safety == 0 and (r.dt, r.record_interval) == band(r.u_p)
+               and r.variant in ("time step", f"recording every {r.record_interval:g} s", f"P0 = {r.P0 / 1e3:g} kPa",
+                                 f"P0 = {r.P0 / 1e3:g} kPa, recording every {r.record_interval:g} s"))
+              for r in errors.itertuples()]
+    return errors[picked]
+
+
+def markdown(errors, stab, chosen, worst, settings) -> str:
     fmt = lambda v: "" if pd.isna(v) else f"{v:.2g}"  # noqa: E731
     lines = ["# Accuracy against cost, P0 = 102 kPa", "",
              "Largest fixed step with no failure and every error under 1% (where the reference measured "
@@ -207,6 +225,27 @@ def markdown(errors, stab, chosen, worst) -> str:
              "", "## Worst error over every u_p and law, per fixed step (u_p whose reference measured a front)", "",
              "| dt (s) | largest error | failed runs | wall time, all 8 runs (s) |", "|---|---|---|---|"]
     lines += [f"| {r.dt:g} | {fmt(r.err_max)} | {r.failed} | {r.wall_time_s:.1f} |" for r in worst.itertuples()]
+    sweep = errors[errors.variant == "time step"]
+    steps = sorted(sweep.dt.unique())
+    lines += ["", "## Worst of the four errors over both laws, per u_p and fixed step", "",
+              "| u_p (m/s) | " + " | ".join(f"{dt:g}" for dt in steps) + " |", "|---" * (len(steps) + 1) + "|"]
+    for u_p, g in sweep.groupby("u_p"):
+        cells = []
+        for dt in steps:
+            at = g[g.dt == dt]
+            failed = at[at.status.isin(UNUSABLE)]
+            measured = at[at.measurable]  # a law whose reference fitted no front has no error to show
+            cells.append(", ".join(f"{r.status} ({r.law})" for r in failed.itertuples()) if len(failed)
+                         else "no front" if measured.empty else f"{measured.err_max.max():.2%}"
+                         + ("" if at.measurable.all() else f" ({', '.join(measured.law)} only)"))
+        lines.append(f"| {u_p:g} | " + " | ".join(cells) + " |")
+    mine = at_settings(errors, settings)
+    lines += ["", "## The campaigns' settings (campaigns/paper.toml) against the study's", "",
+              "| law | P0 (kPa) | u_p (m/s) | dt (s) | recording (s) | status | wall (s) | speed-up | err v_s | "
+              "err dE_p/W | err p_dyn | err balance |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {r.law} | {r.P0 / 1e3:g} | {r.u_p:g} | {r.dt:g} | {r.record_interval:g} | {r.status} | "
+              f"{r.wall_time_s:.1f} | {r.speedup:.1f} | " + " | ".join(fmt(getattr(r, f"err_{q}", np.nan)) for q in QUANTITIES)
+              + " |" for r in mine.sort_values(["P0", "u_p", "law"]).itertuples()]
     lines += ["", "## Stability map", "",
               "| law | u_p (m/s) | largest stable dt | smallest failed dt (as) | largest dt within 1% | "
               "2 sqrt(m_min/k_max) | min_i 2 sqrt(m_i/K_i) | k_max (N/m) |", "|---|---|---|---|---|---|---|---|"]
@@ -238,8 +277,9 @@ def main(argv=None):
     atomic_write_text(out / "errors.csv", errors.to_csv(index=False))
     atomic_write_text(out / "stability.csv", stab.to_csv(index=False))
     plot_errors(errors, out / "error_vs_cost.png")
-    plot_stability(stab, chosen, out / "stability.png")
-    text = markdown(errors, stab, chosen, worst)
+    settings = campaign_settings("paper")
+    plot_stability(stab, settings, out / "stability.png")
+    text = markdown(errors, stab, chosen, worst, settings)
     atomic_write_text(out / "errors.md", text)
     print(text)
 

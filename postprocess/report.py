@@ -14,12 +14,13 @@ COLUMNS = ["law", "P0", "u_p", "status", "v_s", "v_s_err", "dEp_over_W", "dynami
 
 
 def steps(campaign) -> str:
-    """The time step of each piston speed, e.g. '3e-06 s (u_p = 0.8 m/s), 2e-06 s (u_p = 10, 70 m/s)'."""
-    by_dt: dict = {}
+    """The time step and recording interval of each band of piston speeds, e.g.
+    'dt 1e-05 s, recording every 3e-05 s (u_p = 0.8 m/s); dt 3e-06 s, ... (u_p = 10, 70 m/s)'."""
+    bands: dict = {}
     for r in campaign.runs:
-        step = f"adaptive (safety {r.impact.dt_safety:g})" if r.impact.dt_safety else f"{r.impact.dt:g} s"
-        by_dt.setdefault(step, set()).add(r.impact.u_p)
-    return ", ".join(f"{step} (u_p = {', '.join(f'{u:g}' for u in sorted(us))} m/s)" for step, us in by_dt.items())
+        step = f"adaptive step (safety {r.impact.dt_safety:g})" if r.impact.dt_safety else f"dt {r.impact.dt:g} s"
+        bands.setdefault(f"{step}, recording every {r.impact.record_interval:g} s", set()).add(r.impact.u_p)
+    return "; ".join(f"{band} (u_p = {', '.join(f'{u:g}' for u in sorted(us))} m/s)" for band, us in bands.items())
 
 
 def markdown_table(table: pd.DataFrame) -> str:
@@ -41,13 +42,13 @@ def write_report(campaign: Campaign, table: pd.DataFrame, figures: list[Path], o
             f"{len(campaign.runs)} runs from {len(campaign.states)} jammed states. Channel: "
             f"{first.jam.channel.length:g} m x {first.jam.channel.width:g} m, {first.jam.channel.n_granules} "
             f"granules ({first.jam.channel.d_small:g}/{first.jam.channel.d_big:g} m), seed(s) "
-            f"{sorted({r.jam.channel.seed for r in campaign.runs})}; time step {steps(campaign)}, "
-            f"recording every {first.impact.record_interval:g} s.", "",
+            f"{sorted({r.jam.channel.seed for r in campaign.runs})}; {steps(campaign)}.", "",
             f"Versions: YADE {table.yade.iloc[0]}, plugin {v['plugin']}, git {v['git']} "
             f"(states built at git {', '.join(sorted(set(table.git)))}).", "",
             "v_s: speed of the lowest threshold (0.005 m/s) front, least-squares fit of its x(t) "
-            "between 10% of the channel and the far zone. A run stopped early (status blown-up, see "
-            "summary.csv for the reason) is analysed over what it recorded.", "",
+            "between 10% of the channel and the far zone. A run stopped where an overlap passed the law's "
+            "range (status beyond-law) is analysed over what it recorded; a run stopped as unstable or "
+            "blown-up gives no numbers (summary.csv has every stop reason).", "",
             markdown_table(table), ""]
     for path in figures:
         if path.suffix == ".png":

@@ -61,3 +61,24 @@ def test_the_default_is_the_largest_step_below_which_every_step_is_within_tolera
     assert chosen == {1.0: 1e-6, 150.0: 1e-6}
     assert list(worst.failed) == [0, 0, 1, 0]
     assert worst.err_max.iloc[2] == 1.5 * TOLERANCE  # the worst over the u_p that measured a front
+
+
+def test_campaigns_use_one_setting_per_speed_that_shrinks_as_collisions_shorten():
+    from benchmarks.accuracy import campaign_settings
+    paper, default = campaign_settings("paper"), campaign_settings("default")
+    speeds = sorted(paper)
+    steps = [paper[u][0] for u in speeds]
+    assert all(a >= b for a, b in zip(steps, steps[1:]))  # the Hertz contact time falls as u_p^(-1/5)
+    assert all(default[u] == paper[u] for u in default)  # the default campaign is a subset of the paper's
+    assert all(rec >= dt for dt, rec in paper.values())
+
+
+def test_runs_at_the_campaigns_settings_are_picked_at_every_pressure():
+    from benchmarks.accuracy import at_settings
+    errors = pd.DataFrame([
+        (102e3, 4.0, 1e-5, 3e-5, "recording every 3e-05 s"), (350e3, 4.0, 1e-5, 3e-5, "P0 = 350 kPa, recording every 3e-05 s"),
+        (102e3, 4.0, 1e-5, 1e-5, "time step"), (102e3, 4.0, 1e-5, 3e-5, "seed 2"),
+        (102e3, 0.8, 1e-5, 3e-5, "recording every 3e-05 s"), (102e3, 70.0, 1e-5, 3e-5, "recording every 3e-05 s")],
+        columns=["P0", "u_p", "dt", "record_interval", "variant"]).assign(dt_safety=0.0)
+    picked = at_settings(errors, {4.0: (1e-5, 3e-5), 70.0: (3e-6, 3e-5)})
+    assert list(picked.index) == [0, 1, 4]  # 0.8 m/s takes the band of 4 m/s; 70 m/s wants 3e-6 s
