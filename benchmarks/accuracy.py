@@ -5,11 +5,11 @@ the same law and piston speed (the study's setting: dt = 1e-7 s, recording every
     python3 -m benchmarks.accuracy [--campaign accuracy]      (after its runs; `make accuracy` does both)
 
 Errors, each relative to the reference: v_s (lowest-threshold front speed); Delta E_p,tot / W and
-the dynamic pressure (mean piston traction over [t*/2, t*]), both at the common end time t* of the
-two runs, so that a run stopped a little earlier is compared over the same interval; the energy
-balance (W - dKE - dU - dE_p) / W at t*, as the difference from the reference's. Cost: the wall time
-of the impact loop. Writes results/accuracy/{errors.csv, errors.md, error_vs_cost.png,
-stability.csv, stability.png}.
+the dynamic pressure (time-averaged piston traction over [t*/2, t*], from the piston work), both at
+the common end time t* of the two runs, so that a run stopped a little earlier is compared over the
+same interval; the energy balance (W - dKE - dU - dE_p) / W at t*, as the difference from the
+reference's. Cost: the wall time of the impact loop. Writes results/accuracy/{errors.csv,
+errors.md, error_vs_cost.png, stability.csv, stability.png}.
 """
 
 from __future__ import annotations
@@ -24,8 +24,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from campaigns.grid import load  # noqa: E402
-from postprocess.analysis import UNUSABLE, RunData, analyse  # noqa: E402
-from yade_scripts.packing import STRESS_DEPTH  # noqa: E402
+from postprocess.analysis import UNUSABLE, RunData, analyse, mean_piston_traction  # noqa: E402
 from yade_scripts.provenance import WORK, atomic_write_text  # noqa: E402
 
 REFERENCE = dict(dt=1e-7, dt_safety=0.0, record_interval=1e-5, free_rotations=False, seed=1, width=0.4,
@@ -42,9 +41,8 @@ def at_time(run: RunData, t_star: float) -> dict:
     W = np.interp(t_star, t, s["W"])
     E_p = np.interp(t_star, t, s["E_p"])
     stored = (np.interp(t_star, t, s["KE"]) - s["KE"][0]) + (np.interp(t_star, t, s["U"]) - s["U"][0]) + E_p
-    window = (t >= 0.5 * t_star) & (t <= t_star)
     return {"dEp_over_W": E_p / W if W > 0 else np.nan,
-            "p_dyn": float(np.mean(s["F_piston"][window]) / (run.width * STRESS_DEPTH)),
+            "p_dyn": mean_piston_traction(run, 0.5 * t_star, t_star),
             "balance": (W - stored) / W if W > 0 else np.nan}
 
 

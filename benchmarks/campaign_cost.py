@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import shutil
 import subprocess
 import time
@@ -47,20 +48,27 @@ def main(argv=None):
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--campaign", default="default")
     p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--compare-only", action="store_true",
+                   help="compare the runs of the last invocation again (after a change to the analysis)")
     a = p.parse_args(argv)
     campaign = load(a.campaign)
     states = WORK / "states"
     # elastic states first: a Brake state starts from its elastic one
     ordered = sorted(campaign.states.values(), key=lambda r: r.jam.law != "hertz")
-    t_jam = execute(ordered, WORK / "build", states, a.jobs, jam_only=True)
     own = list(campaign.runs)
     study = [dataclasses.replace(r, impact=dataclasses.replace(r.impact, **STUDY)) for r in own]
     base = WORK / "build" / "campaign_cost" / campaign.name
-    shutil.rmtree(base, ignore_errors=True)
-    walls = {}
-    for name, runs in (("campaign", own), ("study", study)):
-        print(f"campaign_cost: {len(runs)} runs at the {name}'s setting ...", flush=True)
-        walls[name] = execute(runs, base / name, states, a.jobs)
+    timing = base / "timing.json"
+    if a.compare_only:
+        t_jam, walls = json.loads(timing.read_text()).values()
+    else:
+        t_jam = execute(ordered, WORK / "build", states, a.jobs, jam_only=True)
+        shutil.rmtree(base, ignore_errors=True)
+        walls = {}
+        for name, runs in (("campaign", own), ("study", study)):
+            print(f"campaign_cost: {len(runs)} runs at the {name}'s setting ...", flush=True)
+            walls[name] = execute(runs, base / name, states, a.jobs)
+        atomic_write_text(timing, json.dumps({"jam_s": t_jam, "walls": walls}))
     rows = []
     for mine, ref in zip(own, study):
         m, r = RunData(base / "campaign" / mine.key), RunData(base / "study" / ref.key)

@@ -90,11 +90,20 @@ def dissipation_ratio(E_p, W):
     return float(E_p[-1] / W[-1]) if W[-1] > 0 else float("nan")
 
 
-def dynamic_pressure(run: RunData) -> float:
-    """Mean traction on the piston, F_p / (w D), over the second half of the run (behind the front)."""
+def mean_piston_traction(run: RunData, t_from: float, t_to: float) -> float:
+    """Time-averaged traction on the piston, F_p / (w D), over [t_from, t_to], from the piston work
+    summed every step: (W(t_to) - W(t_from)) / (u_p (t_to - t_from) w D). The piston force
+    fluctuates by about a quarter of its mean behind the front, so a mean of recorded samples would
+    carry a sampling error of 1-2% that depends on the recording interval; the work does not."""
     s = run.series
-    late = s["t"] >= 0.5 * s["t"][-1]
-    return float(np.mean(s["F_piston"][late]) / (run.width * STRESS_DEPTH))
+    dW = np.interp(t_to, s["t"], s["W"]) - np.interp(t_from, s["t"], s["W"])
+    return float(dW / (run.u_p * (t_to - t_from)) / (run.width * STRESS_DEPTH))
+
+
+def dynamic_pressure(run: RunData) -> float:
+    """Mean traction on the piston over the second half of the run (behind the front)."""
+    t_end = float(run.series["t"][-1])
+    return mean_piston_traction(run, 0.5 * t_end, t_end)
 
 
 def new_contacts_per_distance(run: RunData) -> float:

@@ -19,7 +19,7 @@ def synthetic_run(tmp_path, width=0.4):
     W = 1e6 * t**2 / 2 * u_p
     KE, U, E_p = 0.3 * W, 0.2 * W + 5.0, 0.5 * W
     np.savez(tmp_path / "series.npz", t=t, W=W, KE=KE, U=U, E_p=E_p, F_piston=1e6 * t)
-    (tmp_path / "params.json").write_text(json.dumps({"state": {"channel": {"width": width}}}))
+    (tmp_path / "params.json").write_text(json.dumps({"state": {"channel": {"width": width}}, "impact": {"u_p": u_p}}))
     return RunData(tmp_path)
 
 
@@ -28,7 +28,7 @@ def test_quantities_at_a_common_time_are_the_closed_forms(tmp_path):
     q = at_time(run, 5e-4)
     assert q["dEp_over_W"] == pytest.approx(0.5, rel=1e-9)
     assert q["balance"] == pytest.approx(0.0, abs=1e-9)
-    # mean of 1e6 t over the samples in [2.5e-4, 5e-4]: 3.75e2 N, over w D
+    # time average of F = 1e6 t over [2.5e-4, 5e-4], from W: 3.75e2 N, over w D
     assert q["p_dyn"] == pytest.approx(375.0 / (0.4 * STRESS_DEPTH), rel=1e-9)
 
 

@@ -1,9 +1,12 @@
 """Energies of a run on synthetic series with closed forms."""
 
+import json
+
 import numpy as np
 import pytest
 
-from postprocess.analysis import dissipation_ratio, piston_work, thresholds
+from postprocess.analysis import RunData, dissipation_ratio, dynamic_pressure, piston_work, thresholds
+from yade_scripts.packing import STRESS_DEPTH
 
 
 def test_piston_work_of_a_linearly_rising_force_is_the_closed_form():
@@ -25,3 +28,21 @@ def test_piston_work_of_a_constant_force_and_the_dissipation_ratio():
 def test_thresholds_of_the_study():
     assert thresholds(70.0) == pytest.approx([0.005, 0.05, 0.5, 5.0, 35.0])
     assert thresholds(0.8) == pytest.approx([0.005, 0.05, 0.4])
+
+
+def test_dynamic_pressure_is_the_time_average_from_the_work_not_the_sample_mean(tmp_path):
+    """A force fluctuating by a quarter of its mean, recorded too sparsely to average: the work,
+    summed every step, still gives the exact time average; the mean of the samples does not."""
+    F0, u_p, width, omega = 2000.0, 10.0, 0.4, 2 * np.pi * 29.3e3
+    t = np.linspace(0.0, 1e-3, 31)  # 30 records of 29.3 periods: aliased
+    F = F0 * (1 + 0.25 * np.sin(omega * t))
+    W = u_p * F0 * (t + 0.25 * (1 - np.cos(omega * t)) / omega)  # exact integral of F u_p
+    np.savez(tmp_path / "series.npz", t=t, W=W, F_piston=F)
+    (tmp_path / "params.json").write_text(
+        json.dumps({"state": {"channel": {"width": width}}, "impact": {"u_p": u_p}}))
+    t1, t2 = 0.5e-3, 1e-3
+    exact = F0 * (1 + 0.25 * (np.cos(omega * t1) - np.cos(omega * t2)) / (omega * (t2 - t1)))
+    p_dyn = dynamic_pressure(RunData(tmp_path))
+    assert p_dyn == pytest.approx(exact / (width * STRESS_DEPTH), rel=1e-12)
+    sampled = np.mean(F[t >= t1]) / (width * STRESS_DEPTH)
+    assert abs(sampled / p_dyn - 1) > 0.01  # the sampling error the work avoids
