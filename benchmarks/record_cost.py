@@ -52,10 +52,8 @@ def main(state_dir, out):
         keys = np.asarray(c["id1"], np.int64) * n_bodies + np.asarray(c["id2"], np.int64)
         return len(d), int(np.sum(~np.isin(keys, initial_keys))), int(np.sum(c["yielded"])), float(d.max())
 
-    t0 = time.perf_counter()
-    O.run(2000, True)
-    step = (time.perf_counter() - t0) / 2000
-    result = {"step_s": step, "record_s": per_call(lambda: recorder.record(True)),
+    # O.step, not O.run(n, True): its wait polls every 40 ms, which would quantise the step's time
+    result = {"step_s": per_call(O.step, 2000), "record_s": per_call(lambda: recorder.record(True)),
               "record_numpy_contacts_s": per_call(numpy_record), "contacts": len(O.interactions)}
     with open(out, "w") as f:
         json.dump(result, f)

@@ -97,27 +97,55 @@ def lammps(state_dir, steps):
         return time.perf_counter() - t0
 
 
+def lammps_rate(state_dir, steps):
+    """LAMMPS steps/s without its start-up: the difference of two run lengths."""
+    t_short, t_long = lammps(state_dir, 100), lammps(state_dir, 100 + steps)
+    return steps / (t_long - t_short)
+
+
+def measurements(hertz_state, brake_state, steps):
+    """(row without the rate, function returning (steps/s, engine seconds)) for every configuration."""
+    out = [({"engine": "LAMMPS", "law": "hertz", "threads": 1}, lambda: (lammps_rate(hertz_state, steps), {}))]
+
+    def of_yade(st, law, threads, period=None):
+        def measure():
+            r = yade(st, law, threads, steps, period)
+            return r["steps_per_s"], r["engine_s"]
+        return measure
+    for threads in (1, 2):
+        for law, st in (("brake", brake_state), ("elastic", hertz_state), ("mindlin", hertz_state)):
+            out.append(({"engine": "YADE", "law": law, "threads": threads}, of_yade(st, law, threads)))
+    # the stability watch of the impact probe: every step against every STABILITY_PERIOD steps
+    for period in (None, 1, STABILITY_PERIOD):
+        law = "brake" + ("" if period is None else f" + probe, watch every {period}")
+        out.append(({"engine": "YADE", "law": law, "threads": 1}, of_yade(brake_state, "brake", 1, period)))
+    return out
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python3 -m benchmarks.throughput", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--steps", type=int, default=5000)
+    p.add_argument("--repeats", type=int, default=3,
+                   help="rounds over all configurations, interleaved; each keeps its fastest (this machine is noisy)")
     a = p.parse_args(argv)
     hertz_state, brake_state = state("hertz"), state("brake")
-    # LAMMPS once for its start-up, then timed for the steps: the difference of two run lengths
-    t_short, t_long = lammps(hertz_state, 100), lammps(hertz_state, 100 + a.steps)
-    lmp_rate = a.steps / (t_long - t_short)
-    rows = [{"engine": "LAMMPS", "law": "hertz", "threads": 1, "steps_per_s": lmp_rate}]
-    for threads in (1, 2):
-        for law, st in (("brake", brake_state), ("elastic", hertz_state), ("mindlin", hertz_state)):
-            r = yade(st, law, threads, a.steps)
-            total = sum(r["engine_s"].values())
-            rows.append({"engine": "YADE", "law": law, "threads": threads, "steps_per_s": r["steps_per_s"],
-                         **{f"share_{k}": v / total for k, v in r["engine_s"].items()}})
-    # the stability watch of the impact probe: every step against every STABILITY_PERIOD steps
-    for period in (None, 1, STABILITY_PERIOD):
-        r = yade(brake_state, "brake", 1, a.steps, period)
-        rows.append({"engine": "YADE", "law": "brake" + ("" if period is None else f" + probe, watch every {period}"),
-                     "threads": 1, "steps_per_s": r["steps_per_s"]})
+    configs = measurements(hertz_state, brake_state, a.steps)
+    rates = [[] for _ in configs]
+    best = [None] * len(configs)
+    for round_ in range(a.repeats):
+        print(f"throughput: round {round_ + 1} of {a.repeats}", flush=True)
+        for i, (_, measure) in enumerate(configs):
+            rate, engine_s = measure()
+            rates[i].append(rate)
+            if rate == max(rates[i]):
+                best[i] = engine_s
+    rows = []
+    for (row, _), r, engine_s in zip(configs, rates, best):
+        total = sum(engine_s.values())
+        rows.append({**row, "steps_per_s": max(r), "spread": (max(r) - min(r)) / max(r),
+                     **{f"share_{k}": v / total for k, v in engine_s.items()}})
+    lmp_rate = rows[0]["steps_per_s"]
     granules = 1375
     table = pd.DataFrame(rows)
     table["granule_steps_per_s"] = table.steps_per_s * granules
@@ -127,10 +155,12 @@ def main(argv=None):
     atomic_write_text(out / "throughput.csv", table.to_csv(index=False))
     shares = [c for c in table.columns if c.startswith("share_")]
     lines = [f"Throughput, full channel (1375 granules), P0 = 102 kPa, u_p = 10 m/s, dt = 1e-7 s, {a.steps} steps",
-             "", "| engine | law | threads | steps/s | granule-steps/s | / LAMMPS | " +
-             " | ".join(s[6:] for s in shares) + " |", "|" + "---|" * (6 + len(shares))]
+             f"(each the fastest of {a.repeats} interleaved rounds; spread: (fastest - slowest) / fastest)",
+             "", "| engine | law | threads | steps/s | spread | granule-steps/s | / LAMMPS | " +
+             " | ".join(s[6:] for s in shares) + " |", "|" + "---|" * (7 + len(shares))]
     for _, r in table.iterrows():
-        lines.append(f"| {r.engine} | {r.law} | {r.threads} | {r.steps_per_s:.0f} | {r.granule_steps_per_s:.3g} | "
+        lines.append(f"| {r.engine} | {r.law} | {r.threads} | {r.steps_per_s:.0f} | {r.spread:.0%} | "
+                     f"{r.granule_steps_per_s:.3g} | "
                      f"{r.ratio_to_lammps:.2f} | " + " | ".join("" if pd.isna(r[s]) else f"{r[s]:.0%}" for s in shares) + " |")
     rec = record_cost(brake_state)
     lines += ["", f"One record ({rec['contacts']} contacts): {rec['record_s'] * 1e3:.2f} ms = "
