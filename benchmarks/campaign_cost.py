@@ -60,7 +60,10 @@ def main(argv=None):
     base = WORK / "build" / "campaign_cost" / campaign.name
     timing = base / "timing.json"
     if a.compare_only:
-        t_jam, walls = json.loads(timing.read_text()).values()
+        if not timing.exists():
+            p.error(f"--compare-only: no earlier run to compare ({timing} is missing); run without it first")
+        recorded = json.loads(timing.read_text())
+        t_jam, walls = recorded["jam_s"], recorded["walls"]
     else:
         t_jam = execute(ordered, WORK / "build", states, a.jobs, jam_only=True)
         shutil.rmtree(base, ignore_errors=True)

@@ -131,19 +131,17 @@ def main(argv=None):
     a = p.parse_args(argv)
     hertz_state, brake_state = state("hertz"), state("brake")
     configs = measurements(hertz_state, brake_state, a.steps)
-    rates = [[] for _ in configs]
-    best = [None] * len(configs)
+    results = [[] for _ in configs]  # per configuration, (steps/s, engine seconds) of every round
     for round_ in range(a.repeats):
         print(f"throughput: round {round_ + 1} of {a.repeats}", flush=True)
-        for i, (_, measure) in enumerate(configs):
-            rate, engine_s = measure()
-            rates[i].append(rate)
-            if rate == max(rates[i]):
-                best[i] = engine_s
+        for (_, measure), mine in zip(configs, results):
+            mine.append(measure())
     rows = []
-    for (row, _), r, engine_s in zip(configs, rates, best):
+    for (row, _), mine in zip(configs, results):
+        fastest, engine_s = max(mine, key=lambda m: m[0])
+        slowest = min(rate for rate, _ in mine)
         total = sum(engine_s.values())
-        rows.append({**row, "steps_per_s": max(r), "spread": (max(r) - min(r)) / max(r),
+        rows.append({**row, "steps_per_s": fastest, "spread": (fastest - slowest) / fastest,
                      **{f"share_{k}": v / total for k, v in engine_s.items()}})
     lmp_rate = rows[0]["steps_per_s"]
     granules = 1375

@@ -1,10 +1,12 @@
-"""Shared helpers: the project root on sys.path, and running scripts inside the project's YADE."""
+"""Shared helpers: the project root on sys.path, running scripts inside the project's YADE, and
+synthetic run directories for the analysis."""
 
 import json
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -30,3 +32,11 @@ def run_driver(tmp_path_factory, driver, *experiments, threads=1):
     out = tmp_path_factory.mktemp(driver) / "out.json"
     run_yade(DRIVERS / f"{driver}.py", out, *experiments, threads=threads)
     return json.loads(out.read_text())
+
+
+def synthetic_run_dir(directory, width, u_p, **series):
+    """A run directory as postprocess.analysis.RunData reads it: series.npz and the params it uses."""
+    np.savez(directory / "series.npz", **series)
+    params = {"state": {"channel": {"width": width}}, "impact": {"u_p": u_p}}
+    (directory / "params.json").write_text(json.dumps(params))
+    return directory

@@ -1,13 +1,12 @@
 """The accuracy study's bookkeeping (benchmarks/accuracy.py): what counts as the reference, how a
 run is named, the quantities taken at a common time, and the choice of the default step."""
 
-import json
-
 import numpy as np
 import pandas as pd
 import pytest
 
 from benchmarks.accuracy import TOLERANCE, at_time, choose, variant
+from conftest import synthetic_run_dir
 from postprocess.analysis import RunData
 from yade_scripts.packing import STRESS_DEPTH
 
@@ -18,9 +17,7 @@ def synthetic_run(tmp_path, width=0.4):
     u_p = 10.0
     W = 1e6 * t**2 / 2 * u_p
     KE, U, E_p = 0.3 * W, 0.2 * W + 5.0, 0.5 * W
-    np.savez(tmp_path / "series.npz", t=t, W=W, KE=KE, U=U, E_p=E_p, F_piston=1e6 * t)
-    (tmp_path / "params.json").write_text(json.dumps({"state": {"channel": {"width": width}}, "impact": {"u_p": u_p}}))
-    return RunData(tmp_path)
+    return RunData(synthetic_run_dir(tmp_path, width, u_p, t=t, W=W, KE=KE, U=U, E_p=E_p, F_piston=1e6 * t))
 
 
 def test_quantities_at_a_common_time_are_the_closed_forms(tmp_path):

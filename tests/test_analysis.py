@@ -1,10 +1,9 @@
 """Energies of a run on synthetic series with closed forms."""
 
-import json
-
 import numpy as np
 import pytest
 
+from conftest import synthetic_run_dir
 from postprocess.analysis import RunData, dissipation_ratio, dynamic_pressure, piston_work, thresholds
 from yade_scripts.packing import STRESS_DEPTH
 
@@ -37,12 +36,10 @@ def test_dynamic_pressure_is_the_time_average_from_the_work_not_the_sample_mean(
     t = np.linspace(0.0, 1e-3, 31)  # 30 records of 29.3 periods: aliased
     F = F0 * (1 + 0.25 * np.sin(omega * t))
     W = u_p * F0 * (t + 0.25 * (1 - np.cos(omega * t)) / omega)  # exact integral of F u_p
-    np.savez(tmp_path / "series.npz", t=t, W=W, F_piston=F)
-    (tmp_path / "params.json").write_text(
-        json.dumps({"state": {"channel": {"width": width}}, "impact": {"u_p": u_p}}))
+    run = RunData(synthetic_run_dir(tmp_path, width, u_p, t=t, W=W, F_piston=F))
     t1, t2 = 0.5e-3, 1e-3
     exact = F0 * (1 + 0.25 * (np.cos(omega * t1) - np.cos(omega * t2)) / (omega * (t2 - t1)))
-    p_dyn = dynamic_pressure(RunData(tmp_path))
+    p_dyn = dynamic_pressure(run)
     assert p_dyn == pytest.approx(exact / (width * STRESS_DEPTH), rel=1e-12)
     sampled = np.mean(F[t >= t1]) / (width * STRESS_DEPTH)
     assert abs(sampled / p_dyn - 1) > 0.01  # the sampling error the work avoids
