@@ -70,10 +70,12 @@ $(PROBE): yade_scripts/ImpactProbe.cpp yade_scripts/ImpactProbe.hpp $(PREFIX)/.m
 
 plugin: $(PLUGIN) $(PROBE)
 
+# yade-batch runs its jobs through bin/yade (so they start without servers too; --executable overrides)
 bin/yade bin/yade-batch: setup/launcher.sh.in Makefile
 	@mkdir -p bin
 	@sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@TOP@|$(TOP)|' \
 	     -e 's|@PROGRAM@|$(YADE_INSTALL)/bin/yade-$(YADE_VERSION)$(if $(findstring batch,$@),-batch)|' \
+	     -e 's|@OPTIONS@|$(if $(findstring batch,$@),--executable $(TOP)/bin/yade )|' \
 	     -e 's|@VERSION@|$(YADE_VERSION)|' $< > $@.tmp && chmod +x $@.tmp && mv $@.tmp $@
 
 # A campaign: expand the grid into make rules, run what is unfinished (in parallel, resumable:
@@ -87,7 +89,7 @@ campaign: setup
 campaign-runs: $$(CAMPAIGN_RUNS)
 
 progress:
-	@$(PYTHON) -m campaigns.grid progress $(CAMPAIGN) --line
+	@$(PYTHON) -m campaigns.grid progress $(CAMPAIGN) --line --jobs $(JOBS)
 
 # YADE's Hertz impacts against LAMMPS, and the plugin's elastic law against YADE's own Hertz law
 crosscheck: setup

@@ -25,7 +25,9 @@ import pandas as pd  # noqa: E402
 
 from campaigns.grid import load  # noqa: E402
 from postprocess.analysis import UNUSABLE, RunData, analyse, mean_piston_traction  # noqa: E402
+from yade_scripts.params import run_is_done  # noqa: E402
 from yade_scripts.provenance import WORK, atomic_write_text  # noqa: E402
+from yade_scripts.rules import balance_error  # noqa: E402
 
 REFERENCE = dict(dt=1e-7, dt_safety=0.0, record_interval=1e-5, free_rotations=False, seed=1, width=0.4,
                  length=4.0)
@@ -40,10 +42,11 @@ def at_time(run: RunData, t_star: float) -> dict:
     t = s["t"]
     W = np.interp(t_star, t, s["W"])
     E_p = np.interp(t_star, t, s["E_p"])
-    stored = (np.interp(t_star, t, s["KE"]) - s["KE"][0]) + (np.interp(t_star, t, s["U"]) - s["U"][0]) + E_p
+    dKE = np.interp(t_star, t, s["KE"]) - s["KE"][0]
+    dU = np.interp(t_star, t, s["U"]) - s["U"][0]
     return {"dEp_over_W": E_p / W if W > 0 else np.nan,
             "p_dyn": mean_piston_traction(run, 0.5 * t_star, t_star),
-            "balance": (W - stored) / W if W > 0 else np.nan}
+            "balance": balance_error(W, dKE, dU, E_p) if W > 0 else np.nan}
 
 
 def variant(row) -> str:
@@ -64,7 +67,7 @@ def compare(campaign_name: str = "accuracy", partial: bool = False) -> pd.DataFr
     rows = []
     for run in campaign.runs:
         directory = WORK / "runs" / run.key
-        if not (directory / "summary.json").exists():
+        if not run_is_done(directory, run.request()):
             if partial:
                 continue
             raise FileNotFoundError(f"run {run.key} has not finished: run `make accuracy`")

@@ -25,6 +25,7 @@ from benchmarks.accuracy import at_time
 from campaigns.grid import Run, load
 from postprocess.analysis import UNUSABLE, RunData, analyse
 from yade_scripts.provenance import ROOT, WORK, atomic_write_text
+from yade_scripts.rules import EXIT_CODES
 
 STUDY = dict(dt=1e-7, dt_safety=0.0, record_interval=1e-5)
 
@@ -35,7 +36,7 @@ def execute(runs: list[Run], runs_dir, states_dir, jobs: int, jam_only=False) ->
         cmd = [str(ROOT / "bin" / "yade"), "-n", "-j1", "-x", "yade_scripts/run.py", *run.args(),
                "--states", str(states_dir), "--runs", str(runs_dir)] + (["--jam_only"] if jam_only else [])
         rc = subprocess.run(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode
-        if rc not in (0, 2):
+        if rc not in set(EXIT_CODES.values()):  # a run that ended unstable or blown-up still took its time
             raise RuntimeError(f"{run.key}: yade_scripts/run.py exited {rc}")
     t0 = time.perf_counter()
     with ThreadPoolExecutor(jobs) as pool:

@@ -18,18 +18,28 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import fcntl
 import itertools
 import json
+import os
 import sys
-import time
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 from yade_scripts.packing import Channel
-from yade_scripts.params import IMPACT_OPTIONS, ImpactParams, JamParams
-from yade_scripts.provenance import ROOT, RUN_SOURCES, WORK, atomic_write_text, sources_hash
+from yade_scripts.params import IMPACT_OPTIONS, ImpactParams, JamParams, run_is_done, run_request
+from yade_scripts.rules import EXIT_CODES
+from yade_scripts.provenance import ROOT, WORK, atomic_write_text
 
+#: The lists a grid sweeps (each must be a list, even of one value).
+SWEPT = ("P0", "law", "seed", "u_p")
+#: Every key a campaign file may hold at its top level or in a [[grid]] table.
+KEYS = set(SWEPT) | set(IMPACT_OPTIONS) | {"channel", "description", "grid"}
+
+
+class CampaignError(ValueError):
+    """A campaign file that cannot be run; the message names the file and the key."""
 
 
 @dataclass(frozen=True)
@@ -54,8 +64,7 @@ class Run:
 
     def request(self) -> dict:
         """Everything the run depends on, the code included: a change to any of it reruns the run."""
-        return {"jam": self.jam.as_dict(), "impact": dataclasses.asdict(self.impact),
-                "code": sources_hash(RUN_SOURCES)}
+        return run_request(self.jam, self.impact)
 
 
 @dataclass(frozen=True)
@@ -79,15 +88,50 @@ def load(name_or_path) -> Campaign:
         path = ROOT / "campaigns" / f"{name_or_path}.toml"
     if not path.exists():
         raise FileNotFoundError(f"no campaign file {path}")
-    spec = tomllib.loads(path.read_text())
+    try:
+        spec = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as error:
+        raise CampaignError(f"{path}: not a valid TOML file: {error}") from None
     # [[grid]] tables: sub-grids whose keys override the top level; the campaign is their union
-    grids = [{**{k: v for k, v in spec.items() if k != "grid"}, **g} for g in spec.get("grid", [{}])]
+    sub_grids = spec.get("grid", [{}])
+    if not (isinstance(sub_grids, list) and all(isinstance(g, dict) for g in sub_grids)):
+        raise CampaignError(f"{path}: 'grid' must be a list of [[grid]] tables")
+    for where, table in [("", spec)] + [(f"[[grid]] {i + 1}: ", g) for i, g in enumerate(sub_grids)]:
+        _check_keys(path, where, table)
+    grids = [{**{k: v for k, v in spec.items() if k != "grid"}, **g} for g in sub_grids]
     runs: dict[str, Run] = {}
     for grid in grids:
-        for run in _expand(grid):
+        missing = [k for k in SWEPT if k not in grid]
+        if missing:
+            raise CampaignError(f"{path}: missing key {', '.join(repr(k) for k in missing)} "
+                                f"(each of {', '.join(SWEPT)} is a list)")
+        try:
+            expanded = _expand(grid)
+        except (TypeError, ValueError) as error:  # the parameter classes name the attribute
+            raise CampaignError(f"{path}: {error}") from None
+        for run in expanded:
             if runs.setdefault(run.key, run) != run:  # the same run in two grids is fine
-                raise ValueError(f"{path}: two grid points give the same run key {run.key}")
+                raise CampaignError(f"{path}: two grid points give the same run key {run.key}")
     return Campaign(path.stem, spec.get("description", ""), tuple(runs.values()))
+
+
+def _check_keys(path: Path, where: str, table: dict):
+    """Unknown keys and scalars where a list is swept are refused, naming the file and the key:
+    a misspelt option would otherwise run the campaign with its default."""
+    for key, value in table.items():
+        if key not in KEYS:
+            raise CampaignError(f"{path}: {where}unknown key {key!r} (known: {', '.join(sorted(KEYS - {'grid'}))})")
+        if key in SWEPT and not isinstance(value, list):
+            raise CampaignError(f"{path}: {where}{key!r} must be a list, e.g. {key} = [{value!r}], got {value!r}")
+        if key in SWEPT and not value:
+            raise CampaignError(f"{path}: {where}{key!r} is an empty list")
+    channel = table.get("channel", {})
+    if not isinstance(channel, dict):
+        raise CampaignError(f"{path}: {where}'channel' must be a [channel] table")
+    fields = {f.name for f in dataclasses.fields(Channel)} - {"seed"}
+    for key in channel:
+        if key not in fields:
+            raise CampaignError(f"{path}: {where}unknown key {key!r} in [channel] (known: {', '.join(sorted(fields))})")
 
 
 def _listed(value) -> list:
@@ -120,17 +164,26 @@ def write_requests(campaign: Campaign, build: Path) -> Path:
     return directory
 
 
-def make_rules(campaign: Campaign, build: Path) -> str:
-    """A Makefile fragment: one target per run, each after its jammed state and its request."""
+def make_rules(campaign: Campaign, build: Path, runs_dir: Path | None = None) -> str:
+    """A Makefile fragment: one target per run, each after its jammed state and its request. A run
+    that is not done by content (its recorded request differs from the campaign's: made by hand
+    with other options, by other code, or interrupted) is phony, so make reruns it whatever the
+    file times say. Each job's output goes to a log beside the run's request, named on failure."""
     write_requests(campaign, build)
+    runs_dir = runs_dir or WORK / "runs"
     logs = f"$(WORK)/build/campaigns/{campaign.name}"
 
     def mk(path):  # '=' would make a rule line an assignment: spell it $(E)
         return path.replace("=", "$(E)")
 
+    def target(run):
+        return mk(f"$(WORK)/runs/{run.key}/summary.json")
+
+    stale = [run for run in campaign.runs if not run_is_done(runs_dir / run.key, run.request())]
     lines = [f"# Generated by `python3 -m campaigns.grid make {campaign.name}`; do not edit.",
              "E := =",
-             "CAMPAIGN_RUNS := " + " ".join(mk(f"$(WORK)/runs/{r.key}/summary.json") for r in campaign.runs), ""]
+             "CAMPAIGN_RUNS := " + " ".join(target(r) for r in campaign.runs),
+             ".PHONY: " + " ".join(target(r) for r in stale), ""]
     states = campaign.states
     for key, run in states.items():
         log = mk(f"{logs}/{key}.jam.log")
@@ -140,16 +193,18 @@ def make_rules(campaign: Campaign, build: Path) -> str:
         after = mk(f" $(WORK)/states/{elastic}/manifest.json") if run.jam.law == "brake" and elastic in states else ""
         lines += [mk(f"$(WORK)/states/{key}/manifest.json") + ":" + after,
                   f"\t@$(YADE) -n -j1 -x yade_scripts/run.py --jam_only {' '.join(run.args())} "
-                  f"--states $(WORK)/states > '{log}' 2>&1 || {{ tail -20 '{log}'; exit 1; }}",
+                  f"--states $(WORK)/states > '{log}' 2>&1 || {{ tail -20 '{log}'; echo 'FAILED  jam {mk(key)} (log: {log})'; exit 1; }}",
                   f"\t@echo 'jammed  {mk(key)}'", ""]
+    codes = {code: status for status, code in EXIT_CODES.items() if code}  # a run that failed still counts as done
     for run in campaign.runs:
-        # exit 2 is a run that stopped as blown up: its summary says so, and it counts as done
-        lines += [mk(f"$(WORK)/runs/{run.key}/summary.json: $(WORK)/states/{run.state_key}/manifest.json "
-                     f"{logs}/{run.key}.json"),
+        log = mk(f"{logs}/{run.key}.log")
+        lines += [target(run) + mk(f": $(WORK)/states/{run.state_key}/manifest.json {logs}/{run.key}.json"),
                   f"\t@$(YADE) -n -j1 -x yade_scripts/run.py {' '.join(run.args())} --states $(WORK)/states "
-                  f"--runs $(WORK)/runs > /dev/null 2>&1; rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 2 ] "
-                  f"|| {{ echo 'FAILED  {mk(run.key)} (see its log.txt)'; exit 1; }}",
-                  f"\t@$(PYTHON) -m campaigns.grid progress {campaign.name} --line", ""]
+                  f"--runs $(WORK)/runs > '{log}' 2>&1; rc=$$?; case $$rc in 0) ;; "
+                  + " ".join(f"{code}) echo '{status.upper()}  {mk(run.key)} (no numbers; log: {log})' ;;"
+                             for code, status in codes.items())
+                  + f" *) tail -20 '{log}'; echo 'FAILED  {mk(run.key)} (exit '$$rc'; log: {log})'; exit 1 ;; esac",
+                  f"\t@$(PYTHON) -m campaigns.grid progress {campaign.name} --line --jobs $(JOBS)", ""]
     return "\n".join(lines) + "\n"
 
 
@@ -207,30 +262,66 @@ declare -A ARGS=(
 {run_lines}
 )
 {yade} -n -j1 -x yade_scripts/run.py ${{ARGS[$SLURM_ARRAY_TASK_ID]}} --states states --runs runs
-rc=$?; [ $rc -eq 0 ] || [ $rc -eq 2 ]
+rc=$?; case $rc in {"|".join(str(c) for c in sorted(set(EXIT_CODES.values())))}) exit 0 ;; *) exit $rc ;; esac  # a run that ended unstable or blown-up is done (its summary says so)
 JOB
 jam=$(sbatch --parsable build/slurm-{campaign.name}-jam.sh)
 sbatch --dependency=afterok:$jam build/slurm-{campaign.name}-run.sh
 """
 
 
-def progress(campaign: Campaign, runs_dir: Path, jobs: int = 2) -> dict:
-    done, running, walls = 0, 0, []
-    now = time.time()
-    requests = runs_dir.parent / "build" / "campaigns" / campaign.name
+#: Estimated cost of a state not yet built, before any state of the campaign has been timed (s).
+STATE_COST_GUESS = 60.0
+
+
+def _locked(lock: Path) -> bool:
+    """A lock file held by a running process (run.py and jam.py hold theirs while they work)."""
+    if not lock.exists():
+        return False
+    with open(lock) as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        fcntl.flock(f, fcntl.LOCK_UN)
+    return False
+
+
+def progress(campaign: Campaign, runs_dir: Path, jobs: int, states_dir: Path | None = None) -> dict:
+    """Runs and states done, running (their lock is held) and left, and the time left: the runs
+    and states left at the mean cost of those done (a guess for states before any is done), on
+    `jobs` parallel jobs."""
+    states_dir = states_dir or runs_dir.parent / "states"
+    done, running, walls = 0, [], []
     for run in campaign.runs:
         d = runs_dir / run.key
-        summary, request = d / "summary.json", requests / f"{run.key}.json"
-        # done: a summary newer than the run's request (an older one is from other parameters or code)
-        if summary.exists() and (not request.exists() or summary.stat().st_mtime >= request.stat().st_mtime):
+        if run_is_done(d, run.request()):
             done += 1
-            walls.append(json.loads(summary.read_text()).get("wall_time_s") or 0.0)
-        elif (d / "log.txt").exists() and now - (d / "log.txt").stat().st_mtime < 120:
-            running += 1
+            walls.append(json.loads((d / "summary.json").read_text()).get("wall_time_s") or 0.0)
+        elif _locked(d / ".lock"):
+            running.append(run.key)
+    states_left, jamming, state_walls = 0, [], []
+    for key, run in campaign.states.items():
+        manifest = states_dir / key / "manifest.json"
+        if manifest.exists() and json.loads(manifest.read_text())["params"] == json.loads(json.dumps(run.jam.as_dict())):
+            state_walls.append(json.loads(manifest.read_text())["report"].get("wall_time_s", 0.0))
+        else:
+            states_left += 1
+            if _locked(states_dir / key / ".lock"):
+                jamming.append(key)
     left = len(campaign.runs) - done
-    mean = sum(walls) / len(walls) if walls else None
+    run_cost = sum(walls) / len(walls) if walls else None
+    state_cost = sum(state_walls) / len(state_walls) if state_walls else STATE_COST_GUESS
+    eta = None if run_cost is None and left else ((run_cost or 0.0) * left + state_cost * states_left) / max(1, jobs)
     return {"done": done, "running": running, "left": left, "total": len(campaign.runs),
-            "eta_s": None if mean is None else mean * left / max(1, jobs)}
+            "states_left": states_left, "jamming": jamming, "jobs": jobs, "eta_s": eta}
+
+
+def progress_line(campaign: Campaign, pr: dict) -> str:
+    eta = "?" if pr["eta_s"] is None else f"{pr['eta_s'] / 60:.1f} min"
+    text = (f"campaign {campaign.name}: {pr['done']}/{pr['total']} runs done, {len(pr['running'])} running, "
+            f"{pr['left']} left, {pr['states_left']} states to jam; about {eta} to go on {pr['jobs']} jobs")
+    now = [f"jamming {k}" for k in pr["jamming"]] + [f"running {k}" for k in pr["running"]]
+    return text + "".join(f"\n  {line}" for line in now)
 
 
 def main(argv=None):
@@ -239,9 +330,13 @@ def main(argv=None):
     p.add_argument("command", choices=("make", "table", "slurm", "progress"))
     p.add_argument("campaign")
     p.add_argument("--line", action="store_true", help="progress as one line")
-    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel jobs (make's JOBS)")
     a = p.parse_args(argv)
-    campaign = load(a.campaign)
+    try:
+        campaign = load(a.campaign)
+    except (CampaignError, FileNotFoundError) as error:
+        print(f"campaign: {error}", file=sys.stderr)
+        return 1
     build = WORK / "build"
     if a.command == "make":
         out = build / "campaigns" / f"{campaign.name}.mk"
@@ -253,11 +348,8 @@ def main(argv=None):
         sys.stdout.write(slurm_script(campaign))
     else:
         pr = progress(campaign, WORK / "runs", a.jobs)
-        eta = "?" if pr["eta_s"] is None else f"{pr['eta_s'] / 60:.1f} min"
-        text = (f"campaign {campaign.name}: {pr['done']}/{pr['total']} runs done, {pr['running']} running, "
-                f"{pr['left']} left, about {eta} to go")
-        print(text if a.line else json.dumps(pr))
+        print(progress_line(campaign, pr) if a.line else json.dumps(pr))
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

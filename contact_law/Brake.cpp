@@ -84,6 +84,23 @@ CREATE_LOGGER(Ip2_BrakeMat_BrakeMat_BrakePhys);
 void Ip2_BrakeMat_BrakeMat_BrakePhys::go(const shared_ptr<Material>& b1, const shared_ptr<Material>& b2, const shared_ptr<Interaction>& interaction)
 {
 	if (interaction->phys) return; // constants are set once, when the contact is new
+	// go() runs inside the InteractionLoop's OpenMP region, where an exception terminates the
+	// process: a bad material or shape is kept in `error`, the run stops after this step, and
+	// laws.run_checked raises it in Python. The contact gets an inert phys, as the loop needs one.
+	try {
+		makePhys(b1, b2, interaction);
+	} catch (const std::exception& failure) {
+#pragma omp critical(Ip2_BrakeMat_BrakeMat_BrakePhys_error)
+		{
+			if (error.empty()) error = failure.what();
+		}
+		scene->stopAtIter = scene->iter + 1;
+		interaction->phys = shared_ptr<BrakePhys>(new BrakePhys());
+	}
+}
+
+void Ip2_BrakeMat_BrakeMat_BrakePhys::makePhys(const shared_ptr<Material>& b1, const shared_ptr<Material>& b2, const shared_ptr<Interaction>& interaction)
+{
 	const auto mat1 = YADE_CAST<BrakeMat*>(b1.get());
 	const auto mat2 = YADE_CAST<BrakeMat*>(b2.get());
 	mat1->check(); // attributes may have been changed after construction

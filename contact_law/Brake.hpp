@@ -92,9 +92,12 @@ REGISTER_SERIALIZABLE(BrakePhys);
 class Ip2_BrakeMat_BrakeMat_BrakePhys : public IPhysFunctor {
 public:
 	void go(const shared_ptr<Material>& b1, const shared_ptr<Material>& b2, const shared_ptr<Interaction>& interaction) override;
+	void makePhys(const shared_ptr<Material>& b1, const shared_ptr<Material>& b2, const shared_ptr<Interaction>& interaction);
 	FUNCTOR2D(BrakeMat, BrakeMat);
 	// clang-format off
-	YADE_CLASS_BASE_DOC(Ip2_BrakeMat_BrakeMat_BrakePhys,IPhysFunctor,"Create :yref:`BrakePhys` from two :yref:`BrakeMat`. $R^*$ is taken from the bodies' shapes, not from the geometry functor: a :yref:`Sphere` contributes its radius, any other shape (box, wall, facet) counts as flat, so a wall contact has $R^*=R$ whatever the ``hertzian`` flag of the Ig2 functor. For unlike materials $1/E^*=(1-\\nu_1^2)/E_1+(1-\\nu_2^2)/E_2$ and the material with the lower yield stress sets $\\sigma_y$, $n$ and $p_0$.");
+	YADE_CLASS_BASE_DOC_ATTRS(Ip2_BrakeMat_BrakeMat_BrakePhys,IPhysFunctor,"Create :yref:`BrakePhys` from two :yref:`BrakeMat`. $R^*$ is taken from the bodies' shapes, not from the geometry functor: a :yref:`Sphere` contributes its radius, any other shape (box, wall, facet) counts as flat, so a wall contact has $R^*=R$ whatever the ``hertzian`` flag of the Ig2 functor. For unlike materials $1/E^*=(1-\\nu_1^2)/E_1+(1-\\nu_2^2)/E_2$ and the material with the lower yield stress sets $\\sigma_y$, $n$ and $p_0$. A material made invalid after construction (see :yref:`BrakeMat.check`) or a contact without a sphere does not throw inside the parallel interaction loop: the first such error is kept in :yref:`error<Ip2_BrakeMat_BrakeMat_BrakePhys.error>` and the run stops after the step.",
+		((std::string,error,"",(Attr::readonly|Attr::noSave),"The first error met while creating a contact's physics (empty if none); the run was stopped after that step."))
+	);
 	// clang-format on
 	DECLARE_LOGGER;
 };

@@ -22,15 +22,17 @@ from crosscheck import lammps_run  # noqa: E402
 from crosscheck.compare import compare  # noqa: E402
 from postprocess.analysis import RunData  # noqa: E402
 from yade_scripts.packing import Channel  # noqa: E402
-from yade_scripts.params import ImpactParams, JamParams  # noqa: E402
+from yade_scripts.params import ImpactParams, JamParams, run_is_done, run_request  # noqa: E402
 from yade_scripts.provenance import ROOT, WORK, atomic_write_text  # noqa: E402
 
 YADE = ROOT / "bin" / "yade"
 
 
 def yade_run(jam: JamParams, impact: ImpactParams, work: Path) -> Path:
+    """The YADE Hertz run of (jam, impact): reused only when it is done with the same parameters and
+    code (the campaigns' rule), run otherwise."""
     directory = work / "runs" / impact.key(jam.key)
-    if not (directory / "summary.json").exists():
+    if not run_is_done(directory, run_request(jam, impact)):
         ch = jam.channel
         args = ["--P0", jam.P0, "--law", "hertz", "--u_p", impact.u_p, "--dt", impact.dt,
                 "--record_interval", impact.record_interval, "--far_zone", impact.far_zone,

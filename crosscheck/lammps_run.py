@@ -73,20 +73,86 @@ def input_script(network, material: Material, u_p, dt, steps, record_every, skin
 
 
 def read_dump(path: Path, n: int):
-    """Frames of the dump: arrays (frames, n) of x, y, vx, vy and the steps."""
-    steps, frames = [], []
+    """Frames of a LAMMPS text dump (dump custom): steps and arrays (frames, n) of x, y, vx, vy,
+    rows in the order of the atom ids.
+
+    Parsed by its ITEM: headers: TIMESTEP and NUMBER OF ATOMS (each followed by its value; the
+    count must be n), BOX BOUNDS (three lines, whatever its flags: pp pp pp, xy xz yz ...), ATOMS
+    (its column names; id, x, y, vx, vy are picked by name, in any order among other columns).
+    Other sections (ITEM: UNITS, ITEM: TIME of dump_modify units/time yes) are skipped. A frame
+    with fewer atom lines than announced (a run killed while writing) raises ValueError."""
+    path = Path(path)
     lines = path.read_text().splitlines()
-    i = 0
-    while i < len(lines):
-        if lines[i].startswith("ITEM: TIMESTEP"):
-            steps.append(int(lines[i + 1]))
-            start = i + 9  # TIMESTEP, step, NUMBER, n, BOX (4 lines), ATOMS header
-            frames.append(np.loadtxt(lines[start:start + n]))
-            i = start + n
-        else:
+
+    def value(i):  # the line after the header at line i
+        if i + 1 >= len(lines) or lines[i + 1].startswith("ITEM:"):
+            raise ValueError(f"{path}: truncated dump: no value after {lines[i]!r} (line {i + 1})")
+        return lines[i + 1].strip()
+
+    wanted = ("id", "x", "y", "vx", "vy")
+    steps, frames, ids0 = [], [], None
+    step = count = None
+    i, end = 0, len(lines)
+    while i < end:
+        line = lines[i]
+        if not line.startswith("ITEM:"):
+            if line.strip():
+                raise ValueError(f"{path}: line {i + 1}: expected an ITEM: header, got {line[:80]!r}")
             i += 1
-    data = np.array(frames)  # (frames, n, 5)
-    return np.array(steps), data[:, :, 1], data[:, :, 2], data[:, :, 3], data[:, :, 4]
+            continue
+        item = line[len("ITEM:"):].strip()
+        if item == "TIMESTEP":
+            if step is not None:
+                raise ValueError(f"{path}: step {step} has no ITEM: ATOMS section (line {i + 1})")
+            step, count = int(value(i)), None
+            i += 2
+        elif item == "NUMBER OF ATOMS":
+            count = int(value(i))
+            if count != n:
+                raise ValueError(f"{path}: step {step}: {count} atoms in the dump, expected {n}")
+            i += 2
+        elif item.startswith("BOX BOUNDS"):
+            box = lines[i + 1:i + 4]
+            if len(box) < 3 or any(b.startswith("ITEM:") for b in box):
+                raise ValueError(f"{path}: truncated dump: step {step}: box bounds of fewer than 3 lines")
+            i += 4
+        elif item.split()[:1] == ["ATOMS"]:
+            if step is None or count is None:
+                raise ValueError(f"{path}: line {i + 1}: ITEM: ATOMS without a TIMESTEP and NUMBER OF ATOMS before it")
+            names = item.split()[1:]
+            missing = [c for c in wanted if c not in names]
+            if missing:
+                raise ValueError(f"{path}: step {step}: no column {', '.join(missing)} in {line!r}")
+            block = lines[i + 1:i + 1 + count]
+            if len(block) < count or any(b.startswith("ITEM:") for b in block):
+                got = next((k for k, b in enumerate(block) if b.startswith("ITEM:")), len(block))
+                raise ValueError(f"{path}: truncated dump: step {step} has {got} atom lines of {count}")
+            try:
+                data = np.loadtxt(block, usecols=[names.index(c) for c in wanted], ndmin=2)
+            except ValueError as err:  # e.g. a last line cut short
+                raise ValueError(f"{path}: truncated or malformed atom lines at step {step}: {err}") from None
+            data = data[np.argsort(data[:, 0], kind="stable")]
+            ids = data[:, 0]
+            if ids0 is None:
+                if np.any(ids[1:] == ids[:-1]):
+                    raise ValueError(f"{path}: step {step}: repeated atom ids")
+                ids0 = ids
+            elif not np.array_equal(ids, ids0):
+                raise ValueError(f"{path}: step {step}: atom ids differ from those of the first frame")
+            steps.append(step)
+            frames.append(data[:, 1:])
+            step = count = None
+            i += 1 + len(block)
+        else:  # a section this reader does not use: skip its lines
+            i += 1
+            while i < end and not lines[i].startswith("ITEM:"):
+                i += 1
+    if step is not None:
+        raise ValueError(f"{path}: truncated dump: step {step} has no atoms")
+    if not frames:
+        raise ValueError(f"{path}: no frame in the dump")
+    data = np.stack(frames)  # (frames, n, 4): x, y, vx, vy
+    return np.array(steps), data[:, :, 0], data[:, :, 1], data[:, :, 2], data[:, :, 3]
 
 
 def run(state_dir: Path, yade_run_dir: Path, out_dir: Path, log=print) -> dict:

@@ -1,7 +1,10 @@
 """What one run measured (SPEC section 4), from its directory: params.json, summary.json, series.npz.
 
-Front speeds per threshold, v_s, Delta E_p,tot / W, the dynamic pressure on the piston, the rate of
-new contacts per front distance, and the yielded fraction at impact.
+Front speeds per threshold by two independent estimators (the fit of the front's position against
+time, and the fit of each bin's arrival time against its position), v_s and its arrival twin with
+a flag where they differ by more than 1% (front not steady over the fit window), Delta E_p,tot / W,
+the dynamic pressure on the piston, the rate of new contacts per front distance, and the yielded
+fraction at impact.
 """
 
 from __future__ import annotations
@@ -13,21 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
-from postprocess.fronts import front_curves, front_speed
+from postprocess.fronts import (MIN_FIT_POINTS, arrival_times, fit_window, front_speed, profile_fronts,
+                                profiles, speed_from_arrivals)
 from yade_scripts.packing import STRESS_DEPTH
+from yade_scripts.rules import UNUSABLE, thresholds
 
-LOWEST_THRESHOLD = 0.005  # m/s (SPEC section 4)
-#: Statuses of runs whose numbers mean nothing (yade_scripts/impact.py): analysed as empty rows.
-UNUSABLE = ("unstable", "blown-up")
+__all__ = ["UNUSABLE", "thresholds", "RunData", "analyse"]
 
-
-def thresholds(u_p):
-    """0.005 m/s and its decades below u_p/2, then u_p/2 (at 70 m/s: 0.005, 0.05, 0.5, 5, 35)."""
-    out, v = [], LOWEST_THRESHOLD
-    while v < u_p / 2:
-        out.append(v)
-        v *= 10
-    return out + [u_p / 2]
+#: Largest relative difference between the two estimates of v_s for a front called steady.
+STEADY_TOLERANCE = 0.01
 
 
 @dataclass
@@ -72,10 +69,23 @@ class RunData:
         return thresholds(self.u_p)
 
     @cached_property
+    def profiles(self):
+        """(bin centres, mean v_x per frame and bin) between the piston's start and the right wall."""
+        s = self.series
+        return profiles(s["x"], s["vx"], self.x_piston0, float(s["x_right"]))
+
+    @cached_property
     def fronts(self):
         """x-t curves, (frames, thresholds)."""
-        s = self.series
-        return front_curves(s["t"], s["x"], s["vx"], self.x_piston0, float(s["x_right"]), self.thresholds)
+        return profile_fronts(*self.profiles, self.thresholds)
+
+    def front_speeds(self, j):
+        """(front fit, arrival fit) of threshold j over the fit window."""
+        lo, hi = self.fit_window
+        centres, means = self.profiles
+        t = self.series["t"]
+        return (front_speed(t, self.fronts[:, j], lo, hi),
+                speed_from_arrivals(centres, arrival_times(t, means, self.thresholds[j]), lo, hi))
 
 
 def piston_work(t, F_piston, u_p):
@@ -107,14 +117,13 @@ def dynamic_pressure(run: RunData) -> float:
 
 
 def new_contacts_per_distance(run: RunData) -> float:
-    """Slope of N_nc against the distance travelled by the lowest-threshold front (1/m)."""
-    s = run.series
-    x = run.fronts[:, 0] - run.x_piston0
-    lo, hi = run.fit_window
-    use = np.isfinite(x) & (x >= lo - run.x_piston0) & (x <= hi - run.x_piston0)
-    if use.sum() < 3:
+    """Slope of N_nc against the distance travelled by the lowest-threshold front (1/m), over the
+    samples its speed fit uses (fronts.fit_window)."""
+    x = run.fronts[:, 0]
+    use = fit_window(x, *run.fit_window)
+    if use.sum() < MIN_FIT_POINTS:
         return float("nan")
-    return float(np.polyfit(x[use], s["n_new"][use], 1)[0])
+    return float(np.polyfit(x[use] - run.x_piston0, run.series["n_new"][use], 1)[0])
 
 
 def analyse(directory) -> dict:
@@ -142,10 +151,14 @@ def analyse(directory) -> dict:
                "dynamic_pressure": dynamic_pressure(run), "N_nc_per_m": new_contacts_per_distance(run),
                "N_nc": int(s["n_new"][-1])})
     for j, threshold in enumerate(run.thresholds):
-        fit = front_speed(s["t"], run.fronts[:, j], lo, hi)
-        row[f"v_front@{threshold:g}"] = fit.speed
-        row[f"v_front_err@{threshold:g}"] = fit.stderr
-    fit = front_speed(s["t"], run.fronts[:, 0], lo, hi)
-    row.update(v_s=fit.speed, v_s_err=fit.stderr, v_s_points=fit.points, v_s_t_start=fit.t_start,
-               v_s_t_end=fit.t_end, fit_x_from=lo, fit_x_to=hi)
+        front, arrival = run.front_speeds(j)
+        row.update({f"v_front@{threshold:g}": front.speed, f"v_front_err@{threshold:g}": front.stderr,
+                    f"v_arrival@{threshold:g}": arrival.speed, f"v_arrival_err@{threshold:g}": arrival.stderr})
+    front, arrival = run.front_speeds(0)
+    row.update(v_threshold=run.thresholds[0], v_s=front.speed, v_s_err=front.stderr, v_s_points=front.points,
+               v_s_reason=front.reason, v_s_t_start=front.t_start, v_s_t_end=front.t_end, fit_x_from=lo,
+               fit_x_to=hi, v_s_arrival=arrival.speed, v_s_arrival_err=arrival.stderr,
+               v_s_arrival_reason=arrival.reason,
+               # the two estimators agree only where the front is steady over the window
+               front_unsteady=bool(not abs(arrival.speed / front.speed - 1) <= STEADY_TOLERANCE))
     return row

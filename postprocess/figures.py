@@ -17,6 +17,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 
 from postprocess.analysis import RunData  # noqa: E402
+from yade_scripts.rules import UNUSABLE  # noqa: E402
 from postprocess.fronts import profile  # noqa: E402
 
 LAW_STYLE = {"hertz": dict(marker="o", ls="-"), "brake": dict(marker="s", ls="--")}
@@ -37,9 +38,15 @@ def missing(ax, what):
     ax.text(0.5, 0.5, f"not in this campaign:\n{what}", ha="center", va="center", transform=ax.transAxes)
 
 
+def usable(table):
+    """The rows of runs whose numbers mean something (not unstable or blown-up)."""
+    return table[~table.status.isin(UNUSABLE)]
+
+
 def nearest(table, P0=None, u_p=None, law=None):
-    """The row closest to (P0, u_p) for a law, or None."""
-    t = table if law is None else table[table.law == law]
+    """The usable row closest to (P0, u_p) for a law, or None."""
+    t = usable(table)
+    t = t if law is None else t[t.law == law]
     if t.empty:
         return None
     score = np.zeros(len(t))
@@ -83,14 +90,17 @@ def fig1_packing(table, states_dir, out_dir):
 
 
 def fig2_yielded(table, out_dir):
+    """Per P0: the fraction of contacts past yield after the switch to Brake (d_max > d_y), and the
+    elastic state's prediction (F > F_y), one point per pressure each."""
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    states = table.drop_duplicates("state").sort_values("P0")
-    brake = states[states.law == "brake"]
+    brake = usable(table)
+    brake = brake[brake.law == "brake"].drop_duplicates("state").sort_values("P0_target")
     if brake.empty:
         missing(ax, "elastoplastic states")
     else:
-        ax.plot(brake.P0 / 1e3, brake.yielded_fraction, "s-", label="after the switch (d_max > d_y)")
-    ax.plot(states.P0 / 1e3, states.over_yield_fraction, "o:", label="elastic state: F > F_y")
+        ax.plot(brake.P0_target / 1e3, brake.state_yielded_fraction, "s-", label="after the switch (d_max > d_y)")
+    elastic = table.drop_duplicates("P0_target").sort_values("P0_target")
+    ax.plot(elastic.P0_target / 1e3, elastic.elastic_over_yield_fraction, "o:", label="elastic state: F > F_y")
     ax.set_xlabel("P0 (kPa)")
     ax.set_ylabel("fraction of yielded contacts")
     ax.legend(fontsize=8)
@@ -154,6 +164,14 @@ def fig5_xt(table, runs_dir, out_dir):
     return save(fig, out_dir, "fig05_xt_thresholds")
 
 
+def mark_unsteady(ax, x, rows, line):
+    """Open markers over the runs whose two front-speed estimates differ by more than 1%."""
+    flagged = (rows.front_unsteady == True).to_numpy()  # noqa: E712 (NaN for unusable runs)
+    if flagged.any():
+        ax.plot(np.asarray(x)[flagged], rows.v_s.to_numpy()[flagged], "o", mfc="white",
+                mec=line[0].get_color(), zorder=3)
+
+
 def speed_panels(table, law, out_dir, name, bounds):
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     t = table[(table.law == law) & np.isfinite(table.v_s)]
@@ -163,7 +181,8 @@ def speed_panels(table, law, out_dir, name, bounds):
         return save(fig, out_dir, name)
     for u_p, g in t.groupby("u_p"):
         g = g.sort_values("P0")
-        a.errorbar(g.P0 / 1e3, g.v_s, yerr=g.v_s_err, marker="o", label=f"u_p = {u_p:g} m/s")
+        line = a.errorbar(g.P0 / 1e3, g.v_s, yerr=g.v_s_err, marker="o", label=f"u_p = {u_p:g} m/s")
+        mark_unsteady(a, g.P0 / 1e3, g, line)
         if len(g) >= 2:  # fit v_s = A P0^(1/6)
             A = np.exp(np.mean(np.log(g.v_s) - np.log(g.P0) / 6))
             P = np.geomspace(g.P0.min(), g.P0.max(), 30)
@@ -177,10 +196,11 @@ def speed_panels(table, law, out_dir, name, bounds):
     a.set_yscale("log")
     a.set_xlabel("P0 (kPa)")
     a.set_ylabel("front speed v_s (m/s)")
-    a.legend(fontsize=6, title="dotted: P0^(1/6) fits", title_fontsize=7)
+    a.legend(fontsize=6, title="dotted: P0^(1/6) fits; open: front not steady", title_fontsize=7)
     for P0, g in t.groupby("P0_target"):
         g = g.sort_values("u_p")
-        b.errorbar(g.u_p, g.v_s, yerr=g.v_s_err, marker="o", label=f"P0 = {P0 / 1e3:g} kPa")
+        line = b.errorbar(g.u_p, g.v_s, yerr=g.v_s_err, marker="o", label=f"P0 = {P0 / 1e3:g} kPa")
+        mark_unsteady(b, g.u_p, g, line)
     strong = t[t.u_p >= 10]
     if law == "hertz" and len(strong) >= 1:  # the strong-shock scaling of Hertz contacts
         u = np.geomspace(strong.u_p.min(), t.u_p.max(), 20)
@@ -215,7 +235,8 @@ def per_up(table, column, ylabel, out_dir, name, law=None, ylog=False):
 def fig10_new_contacts(table, runs_dir, out_dir):
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     P0 = nearest(table, P0=102e3).P0_target
-    for _, row in table[(table.P0_target == P0)].sort_values(["law", "u_p"]).iterrows():
+    runs = usable(table)
+    for _, row in runs[runs.P0_target == P0].sort_values(["law", "u_p"]).iterrows():
         s = RunData(runs_dir / row.key).series
         a.plot(s["t"] * 1e3, s["n_new"], label=f"{row.law}, u_p = {row.u_p:g} m/s", **{"ls": LAW_STYLE[row.law]["ls"]})
     a.set_xlabel("t (ms)")

@@ -9,7 +9,7 @@ import pandas as pd
 from campaigns.grid import Campaign
 from yade_scripts.provenance import atomic_write_text, versions
 
-COLUMNS = ["law", "P0", "u_p", "status", "v_s", "v_s_err", "dEp_over_W", "dynamic_pressure",
+COLUMNS = ["law", "P0", "u_p", "status", "v_s", "v_s_err", "v_s_arrival", "dEp_over_W", "dynamic_pressure",
            "N_nc_per_m", "yielded_fraction", "c_sound", "c_max", "steps", "wall_time_s"]
 
 
@@ -24,13 +24,15 @@ def steps(campaign) -> str:
 
 
 def markdown_table(table: pd.DataFrame) -> str:
-    t = table[COLUMNS].copy()
+    t = table.reindex(columns=COLUMNS)
+    unsteady = table.get("front_unsteady", pd.Series(False, index=table.index)).eq(True)  # NaN: no front
     t["P0"] = (t.P0 / 1e3).map("{:.1f}".format)
-    lines = ["| " + " | ".join(["law", "P0 (kPa)", "u_p (m/s)", "status", "v_s (m/s)", "+-", "dE_p/W",
+    lines = ["| " + " | ".join(["law", "P0 (kPa)", "u_p (m/s)", "status", "v_s (m/s)", "+-", "v_s, arrivals", "dE_p/W",
                                 "p_dyn (Pa)", "N_nc/m", "yielded", "c_sound", "c_max", "steps", "wall (s)"]) + " |",
              "|" + "---|" * len(COLUMNS)]
-    for _, r in t.iterrows():
-        cells = [r.law, r.P0, f"{r.u_p:g}", r.status] + [f"{r[c]:.4g}" for c in COLUMNS[4:]]
+    for (_, r), flagged in zip(t.iterrows(), unsteady):
+        status = r.status + (", front not steady" if flagged else "")
+        cells = [r.law, r.P0, f"{r.u_p:g}", status] + [f"{r[c]:.4g}" for c in COLUMNS[4:]]
         lines.append("| " + " | ".join(str(c) for c in cells) + " |")
     return "\n".join(lines)
 
@@ -45,8 +47,11 @@ def write_report(campaign: Campaign, table: pd.DataFrame, figures: list[Path], o
             f"{sorted({r.jam.channel.seed for r in campaign.runs})}; {steps(campaign)}.", "",
             f"Versions: YADE {table.yade.iloc[0]}, plugin {v['plugin']}, git {v['git']} "
             f"(states built at git {', '.join(sorted(set(table.git)))}).", "",
-            "v_s: speed of the lowest threshold (0.005 m/s) front, least-squares fit of its x(t) "
-            "between 10% of the channel and the far zone. A run stopped where an overlap passed the law's "
+            "v_s: speed of the lowest threshold front (0.005 m/s, u_p/160 below u_p = 0.8 m/s), least-squares "
+            "fit of its x(t) between 10% of the channel and the far zone; 'v_s, arrivals': the independent "
+            "estimate from each bin's arrival time against its position over the same window. A run whose "
+            "two estimates differ by more than 1% is marked 'front not steady' (open markers in the figures). "
+            "A run stopped where an overlap passed the law's "
             "range (status beyond-law) is analysed over what it recorded; a run stopped as unstable or "
             "blown-up gives no numbers (summary.csv has every stop reason).", "",
             markdown_table(table), ""]

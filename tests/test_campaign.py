@@ -1,13 +1,17 @@
 """Campaigns: the grid, its make rules and cluster scripts, and a two-run campaign end to end."""
 
+import fcntl
 import json
 import os
 import subprocess
+import sys
+from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from campaigns.grid import batch_table, load, make_rules, slurm_script
+from campaigns.grid import (STATE_COST_GUESS, CampaignError, batch_table, load, make_rules, progress,
+                            progress_line, slurm_script)
 from conftest import ROOT
 from yade_scripts.params import ImpactParams
 
@@ -47,11 +51,42 @@ def test_sub_grids_make_a_union_with_one_key_per_run(tmp_path):
     assert "--free_rotations True" in " ".join(free[0].args())
 
 
-def test_a_grid_whose_keys_collide_is_refused(tmp_path):
-    spec = tmp_path / "bad.toml"  # t_max is not in the key: two runs would share a directory
-    spec.write_text('P0 = [1e5]\nu_p = [1.0]\nlaw = ["brake"]\nseed = [1]\nt_max = [0.01, 0.02]\n')
-    with pytest.raises(ValueError, match="same run key"):
-        load(spec)
+def test_every_option_that_changes_a_number_changes_the_run_key(tmp_path):
+    """t_max, far_zone and overlap_limit were left out of the key: a run made with other values
+    shared the campaign run's directory and was taken for it."""
+    spec = tmp_path / "options.toml"
+    spec.write_text('P0 = [1e5]\nu_p = [1.0]\nlaw = ["brake"]\nseed = [1]\n'
+                    '[[grid]]\n[[grid]]\nt_max = [0.01, 0.02]\n[[grid]]\nfar_zone = [0.1]\n'
+                    '[[grid]]\noverlap_limit = [0.4]\n')
+    keys = [r.key for r in load(spec).runs]
+    assert len(keys) == len(set(keys)) == 5
+    default = ImpactParams(u_p=1.0)
+    assert default.key("S") == "S~u_p=1mps~dt=1e-07"  # the defaults keep the short key
+    changed = {ImpactParams(u_p=1.0, **{k: v}).key("S") for k, v in
+               (("t_max", 0.01), ("far_zone", 0.1), ("overlap_limit", 0.4), ("energy_tol", 0.1))}
+    assert len(changed) == 4 and all(k.startswith("S~u_p=1mps~dt=1e-07~opt=") for k in changed)
+    assert ImpactParams(u_p=1.0, t_max=0.01).key("S") == ImpactParams(u_p=1.0, t_max=0.01).key("S")
+
+
+@pytest.mark.parametrize("text, message", [
+    ('law = "brake"\nP0 = [1e5]\nu_p = [1.0]\nseed = [1]\n', "'law' must be a list"),
+    ('P0 = 102e3\nlaw = ["brake"]\nu_p = [1.0]\nseed = [1]\n', "'P0' must be a list"),
+    ('P0 = [1e5]\nlaw = ["brake"]\nu_p = [1.0]\nseed = [1]\nrecord_intervall = 1e-5\n', "unknown key 'record_intervall'"),
+    ('P0 = [1e5]\nlaw = ["brake"]\nu_p = [1.0]\nseed = [1]\n[[grid]]\nd_t = 1e-6\n', "[[grid]] 1: unknown key 'd_t'"),
+    ('P0 = [1e5]\nlaw = ["brake"]\nu_p = [1.0]\nseed = [1]\n[channel]\nwidht = 0.4\n', "unknown key 'widht' in [channel]"),
+    ('P0 = [1e5]\nlaw = ["brake"]\nu_p = [1.0]\n', "missing key 'seed'"),
+    ('P0 = [1e5]\nlaw = ["brake"]\nu_p = ["fast"]\nseed = [1]\n', "could not convert"),
+])
+def test_a_bad_campaign_file_gets_one_clear_line_naming_the_file_and_the_key(tmp_path, text, message):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    with pytest.raises(CampaignError) as error:
+        load(bad)
+    assert message in str(error.value) and str(bad) in str(error.value)
+    proc = subprocess.run([sys.executable, "-m", "campaigns.grid", "make", str(bad)], cwd=ROOT,
+                          capture_output=True, text=True, env={**os.environ, "SHOCK_WORKDIR": str(tmp_path)})
+    assert proc.returncode == 1 and proc.stdout == ""
+    assert proc.stderr.count("\n") == 1 and message in proc.stderr  # one line, no traceback
 
 
 def test_impact_options_are_validated():
@@ -59,7 +94,6 @@ def test_impact_options_are_validated():
         ImpactParams(u_p=1.0, dt_safety=1.5)
     with pytest.raises(ValueError, match="record_interval"):
         ImpactParams(u_p=1.0, dt=1e-5, record_interval=1e-6)
-    assert ImpactParams(u_p=1.0).key("S") == "S~u_p=1mps~dt=1e-07"  # the study's setting: short key
 
 
 def test_brake_states_are_jammed_after_the_elastic_state_they_start_from(tmp_path):
@@ -85,6 +119,46 @@ def test_slurm_script_runs_jams_before_runs():
     assert "#SBATCH --array=0-13" in text and "#SBATCH --array=0-139" in text
     assert "--dependency=afterok:$jam" in text
     assert text.count("--jam_only") == 1 and "--law hertz" in text and "--u_p 150.0" in text
+
+
+def fake_run(runs_dir, run, wall=10.0, request=None):
+    """A finished run directory as run.py leaves it, recording `request` (the run's own by default)."""
+    directory = runs_dir / run.key
+    directory.mkdir(parents=True)
+    (directory / "params.json").write_text(json.dumps({"request": request or run.request()}))
+    (directory / "summary.json").write_text(json.dumps({"status": "ok", "wall_time_s": wall}))
+    return directory
+
+
+def test_a_run_is_done_only_when_its_recorded_request_is_the_campaigns(tmp_path):
+    """make and progress judged a run done by file times alone: a run made by hand with other
+    options or by other code in the same directory was taken as the campaign's."""
+    campaign = load("smoke")
+    runs = tmp_path / "runs"
+    done, other = campaign.runs
+    fake_run(runs, done)
+    fake_run(runs, other, request={**other.request(), "code": "0123456789abcdef"})
+    phony = next(line for line in make_rules(campaign, tmp_path / "build", runs).splitlines()
+                 if line.startswith(".PHONY:")).split()[1:]
+    assert phony == [f"$(WORK)/runs/{other.key}/summary.json".replace("=", "$(E)")]
+    pr = progress(campaign, runs, jobs=3, states_dir=tmp_path / "states")
+    assert (pr["done"], pr["left"], pr["states_left"], pr["jobs"], pr["running"]) == (1, 1, 1, 3, [])
+    assert pr["eta_s"] == pytest.approx((10.0 + STATE_COST_GUESS) / 3)  # the state to jam counts
+    with open(runs / other.key / ".lock", "w") as lock:  # run.py holds it while it works
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        pr = progress(campaign, runs, jobs=3, states_dir=tmp_path / "states")
+    assert pr["running"] == [other.key]
+    assert f"running {other.key}" in progress_line(campaign, pr) and "on 3 jobs" in progress_line(campaign, pr)
+
+
+def test_progress_from_the_command_line(tmp_path):
+    campaign = load("smoke")
+    fake_run(tmp_path / "runs", campaign.runs[0], wall=30.0)
+    proc = subprocess.run([sys.executable, "-m", "campaigns.grid", "progress", "smoke", "--line", "--jobs", "2"],
+                          cwd=ROOT, capture_output=True, text=True, env={**os.environ, "SHOCK_WORKDIR": str(tmp_path)})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("campaign smoke: 1/2 runs done, 0 running, 1 left, 1 states to jam; "
+                                  f"about {(30 + STATE_COST_GUESS) / 2 / 60:.1f} min to go on 2 jobs")
 
 
 @pytest.fixture(scope="module")
@@ -126,3 +200,22 @@ def test_campaign_resumes_only_what_is_unfinished(smoke):
     assert removed.exists() and kept.stat().st_mtime == stamp
     assert "jammed" not in proc.stdout  # the state was reused
     assert json.loads(removed.read_text())["status"] == "ok"
+
+
+def test_a_failing_run_keeps_its_output_and_names_its_log(tmp_path):
+    """A failing run's output went to /dev/null and the message pointed to a log that may not exist."""
+    spec = tmp_path / "failing.toml"
+    spec.write_text('P0 = [100e3]\nu_p = [5.0]\nlaw = ["brake"]\nseed = [3]\ndt = 2e-4\nrecord_interval = 2e-4\n'
+                    '[channel]\nwidth = 0.4\nlength = 0.8\nn_granules = 275\n')
+    env = {**os.environ, "MAKEFLAGS": "", "SHOCK_WORKDIR": str(tmp_path)}
+    subprocess.run([sys.executable, "-m", "campaigns.grid", "make", str(spec)], cwd=ROOT, env=env, check=True,
+                   capture_output=True)
+    proc = subprocess.run(["make", "--no-print-directory", "-f", "Makefile", "-f",
+                           str(tmp_path / "build" / "campaigns" / "failing.mk"), "campaign-runs",
+                           "CAMPAIGN=failing", f"WORK={tmp_path}", "JOBS=1"],
+                          cwd=ROOT, capture_output=True, text=True, env=env, timeout=1800)
+    assert proc.returncode != 0
+    (line,) = [l for l in proc.stdout.splitlines() if l.startswith("FAILED")]
+    log = Path(line.split("log: ")[1].rstrip(")"))
+    assert "(exit 1;" in line and log.exists()
+    assert "unstable time step" in log.read_text()  # the run's own message, kept

@@ -2,13 +2,17 @@
 jamming, the impact, its energy balance, the stop rule, the blow-up detector, cached states, bad input."""
 
 import json
+import os
 import shutil
 import subprocess
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from conftest import ROOT, YADE
+from conftest import DRIVERS, ROOT, YADE
+from yade_scripts.rules import EXIT_CODES
 
 SMALL = ["--n_granules", "275", "--length", "0.8", "--width", "0.4", "--seed", "3"]
 P0 = 100e3
@@ -87,7 +91,7 @@ def test_piston_work_is_kinetic_plus_elastic_plus_plastic(impacts, law):
 def test_front_moves_away_from_the_piston_and_the_run_stops_before_reflection(impacts, law):
     run_ = impacts[law]
     s, summary = run_["series"], run_["summary"]
-    assert summary["status"] == "ok" and summary["stop_reason"].startswith("front reached")
+    assert summary["status"] == "ok" and summary["stop_reason"].startswith("front (")
     front = []
     for x, vx in zip(s["x"], s["vx"]):
         moving = vx > 0.005
@@ -143,11 +147,11 @@ def test_a_step_past_the_critical_one_is_stopped_and_gives_no_numbers(impacts, w
     # below the critical step of the jammed state (so not refused), far above that of the shock
     proc = run(["--law", "brake", "--P0", P0, "--u_p", 70, "--dt", 2e-5, "--record_interval", 2e-5,
                 "--far_zone", 0.1], workdir, check=False)
-    assert proc.returncode == 2, proc.stdout[-2000:] + proc.stderr[-2000:]
-    assert "run: stopped early:" in proc.stderr and "lower dt" in proc.stderr
-    (directory,) = (workdir / "runs").glob("*u_p=70mps~dt=2e-05~rec=2e-05")
+    (directory,) = (workdir / "runs").glob("*u_p=70mps~dt=2e-05~rec=2e-05*")
     summary = json.loads((directory / "summary.json").read_text())
     assert summary["status"] in ("unstable", "blown-up")
+    assert proc.returncode == EXIT_CODES[summary["status"]] != 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert "run: stopped early" in proc.stderr and "lower dt" in proc.stderr
     row = analyse(directory)  # no front speed, dissipation or pressure from such a run
     assert row["status"] == summary["status"] and "v_s" not in row and "dEp_over_W" not in row
 
@@ -175,15 +179,116 @@ def test_bad_input_is_refused_with_a_clear_error(impacts, workdir, tmp_path, arg
         assert not (tmp_path / "states").exists()  # refused before any work
 
 
-def test_yade_batch_runs_a_table_line(tmp_path):
-    """The same script through yade-batch and a parameter table (what campaigns emit)."""
+def yade_batch(tmp_path, header, line):
+    """yade_scripts/run.py through yade-batch on a one-line table; (the batch's process, the run's summary)."""
     table = tmp_path / "table.txt"
-    table.write_text("description P0 u_p law n_granules length width seed record_interval far_zone\n"
-                     "small 100e3 10.0 'brake' 275 0.8 0.4 3 2e-5 0.1\n")
+    table.write_text(f"description P0 u_p law n_granules length width seed record_interval far_zone {header}\n{line}\n")
     proc = subprocess.run([str(ROOT / "bin" / "yade-batch"), "--job-threads=1", "--log", str(tmp_path / "@.log"),
                            str(table), str(ROOT / "yade_scripts" / "run.py")],
                           cwd=tmp_path, capture_output=True, text=True, timeout=900)
-    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     (summary,) = (tmp_path / "runs").glob("*/summary.json")
-    s = json.loads(summary.read_text())
+    return proc, json.loads(summary.read_text())
+
+
+def test_yade_batch_runs_a_table_line(tmp_path):
+    """The same script through yade-batch and a parameter table (what campaigns emit)."""
+    proc, s = yade_batch(tmp_path, "", "small 100e3 10.0 'brake' 275 0.8 0.4 3 2e-5 0.1")
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     assert s["status"] == "ok" and s["u_p"] == 10.0 and s["P0"] == pytest.approx(100e3, rel=0.02)
+
+
+def listening_ports(pid):
+    """TCP ports on which process `pid` listens (its socket inodes against /proc/net/tcp{,6})."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    ports = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in Path(table).read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[3] == "0A" and fields[9] in inodes:  # 0A: LISTEN
+                ports.add(int(fields[1].rsplit(":", 1)[1], 16))
+    return ports
+
+
+@pytest.mark.parametrize("servers", [False, True])
+def test_yade_started_by_the_project_listens_on_no_port(tmp_path, servers):
+    """YADE opens a TCP Python prompt and an XML-RPC server on every address at start; campaign,
+    benchmark and test runs start without them (YADE_SERVERS=1 keeps them, for interactive use)."""
+    ready = tmp_path / "ready"
+    env = {**os.environ, "YADE_SERVERS": "1" if servers else "0"}
+    proc = subprocess.Popen([str(YADE), "-n", "-j1", "-x", str(DRIVERS / "idle.py"), str(ready), "60"],
+                            cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.time() + 120
+        while not ready.exists() and time.time() < deadline and proc.poll() is None:
+            time.sleep(0.1)
+        assert ready.exists(), proc.stdout.read() if proc.poll() is not None else "not started"
+        ports = listening_ports(proc.pid)
+    finally:
+        proc.kill()
+        proc.wait()
+    if servers:
+        assert len(ports) >= 2 and any(p >= 21000 for p in ports)  # the check sees the servers
+    else:
+        assert ports == set()
+
+
+def test_a_weak_piston_stops_at_the_far_wall_and_gives_a_positive_speed(workdir):
+    """At u_p = 0.005 m/s the fixed 0.005 m/s threshold never moved: the run went to t_max, the wave
+    reflected, and v_s came out negative with status ok. Thresholds now scale with u_p."""
+    from postprocess.analysis import analyse
+    proc = run(["--law", "hertz", "--P0", P0, "--u_p", 0.005, "--dt", 2e-6, "--record_interval", 2e-5,
+                "--far_zone", 0.1], workdir)
+    s = summary_of(proc)
+    assert s["status"] == "ok" and s["stop_reason"].startswith("front"), s["stop_reason"]
+    assert s["t_end"] < 0.8 / 150  # the wave (a few hundred m/s) has crossed once, not come back
+    row = analyse(workdir / "runs" / s["key"])
+    assert 150 < row["v_s"] < 600 and row["v_s_err"] < 0.05 * row["v_s"]
+
+
+def test_a_run_stopped_at_the_laws_range_is_a_result_to_yade_batch(tmp_path):
+    """yade-batch counted every beyond-law run (analysed and flagged by design) as FAILED."""
+    proc, s = yade_batch(tmp_path, "overlap_limit", "tight 100e3 20.0 'brake' 275 0.8 0.4 3 2e-5 0.1 0.01")
+    assert s["status"] == "beyond-law"
+    assert proc.returncode == 0 and "FAILED" not in proc.stdout, proc.stdout[-2000:] + proc.stderr[-2000:]
+
+
+def test_two_processes_on_one_run_do_not_collide(impacts, workdir):
+    """Fixed temporary names and no lock: two writers of one run directory overwrote each other.
+    The second now waits for the first and reuses its run."""
+    args = ["--law", "hertz", "--P0", P0, "--u_p", 30, "--dt", 1e-6, "--record_interval", 2e-5, "--far_zone", 0.1]
+    cmd = [str(YADE), "-n", "-j1", "-x", "yade_scripts/run.py", *SMALL, "--states", str(workdir / "states"),
+           "--runs", str(workdir / "runs"), *map(str, args)]
+    procs = [subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    outs = [p.communicate(timeout=900) for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], outs
+    assert sum("run: reusing" in out for out, _ in outs) == 1
+    (directory,) = (workdir / "runs").glob("*u_p=30mps~dt=1e-06~rec=2e-05*")
+    assert sorted(p.name for p in directory.iterdir()) == [".lock", "log.txt", "params.json", "series.npz",
+                                                           "summary.json"]
+    assert summary_of(subprocess.CompletedProcess([], 0, outs[0][0], ""))["key"] == directory.name
+
+
+def test_records_are_taken_at_one_instant_so_the_balance_converges_at_second_order(workdir):
+    """Records were labelled t_{n+1} with W, U, E_p of t_n and KE of t_{n+1/2}: an O(dt/t) bias in
+    W = dKE + dU + dE_p (measured on this run: 4.7e-3 at dt = 2e-6 s, 1.1e-3 at 5e-7 s, first
+    order). Taken at one instant, the leapfrog's balance is second order (7.8e-5 and 4.7e-6)."""
+    worst = {}
+    for dt in (2e-6, 5e-7):
+        s = summary_of(run(["--law", "hertz", "--P0", P0, "--u_p", 10, "--dt", dt, "--record_interval", 2e-5,
+                            "--far_zone", 0.1], workdir))
+        series = np.load(workdir / "runs" / s["key"] / "series.npz")
+        W = series["W"]
+        stored = (series["KE"] - series["KE"][0]) + (series["U"] - series["U"][0]) + series["E_p"]
+        late = W > 0.2 * W[-1]
+        worst[dt] = np.max(np.abs(W[late] - stored[late]) / W[late])
+        assert np.allclose(np.diff(series["t"]), 2e-5, rtol=1e-9)  # records every interval, at t = k * interval
+    assert worst[2e-6] < 4e-4
+    assert worst[2e-6] / worst[5e-7] > 8  # (2e-6 / 5e-7)^2 = 16 for second order, 4 for first

@@ -129,3 +129,40 @@ def test_impact_probe_finds_the_critical_step_of_a_loaded_row(yade_results):
     assert r["criticalDt"] == pytest.approx(want, rel=1e-12)
     assert r["knMax"] == max(r["kn_wall"], r["kn_pair"])
     assert r["maxDtRatio"] == pytest.approx(r["dt"] / want, rel=1e-12)
+
+
+def test_switch_to_brake_in_the_middle_of_a_loaded_contact_follows_the_quadrature(yade_results):
+    """An elastically loaded contact keeps a virgin history; the first Brake step jumps from it to
+    40 d_y in one loadTo, whose work (Simpson's rule in the plugin) must match adaptive quadrature."""
+    r = yade_results["switch_mid_load"]
+    pair = Pair.of(BRASS, R_SMALL, R_SMALL)
+    elastic, loaded, unloaded = r["elastic"], r["loaded"], r["unloaded"]
+    assert elastic["d"] == pytest.approx(12 * pair.d_y, rel=1e-9)
+    assert elastic["F"] == pytest.approx(float(pair.hertz(elastic["d"])), rel=1e-12)
+    assert elastic["d_max"] == 0 and elastic["E_p"] == 0 and elastic["W_L"] == 0  # history untouched
+    d = loaded["d"]
+    assert d == pytest.approx(40 * pair.d_y, rel=1e-9) and loaded["d_max"] == d
+    assert loaded["F"] == pytest.approx(float(pair.loading(d)), rel=1e-12)
+    assert loaded["W_L"] == pytest.approx(pair.loading_work(d), rel=1e-9)
+    assert loaded["E_p"] == pytest.approx(pair.plastic_energy(d), rel=1e-9)
+    assert r["plastic_dissipation"] == pytest.approx(pair.plastic_energy(d), rel=1e-9)
+    _, d_R, _ = pair.unloading_state(d)
+    assert loaded["d_R"] == pytest.approx(float(d_R), rel=1e-12) and loaded["yielded"]
+    assert unloaded["d_max"] == d and unloaded["E_p"] == loaded["E_p"]
+    assert unloaded["F"] == pytest.approx(float(pair.unloading(unloaded["d"], d)), rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def invalid_run(tmp_path_factory):
+    return run_driver(tmp_path_factory, "two_body", "invalid_material_in_run")["invalid_material_in_run"]
+
+
+def test_a_material_made_invalid_after_construction_raises_instead_of_ending_the_process(invalid_run):
+    """young is inherited, so no setter checks it: the Ip2 functor threw inside YADE's OpenMP
+    interaction loop, which has no handler, and the process was terminated."""
+    checked, bare = invalid_run["run_checked"], invalid_run["bare"]
+    assert checked["type"] == "ValueError" and checked["message"].startswith("BrakeMat.young must")
+    assert checked["iter"] == 0  # refused before any step
+    assert bare["type"] is None  # a bare O.run returns ...
+    assert bare["functor_error"].startswith("BrakeMat.young must")  # ... with the error kept
+    assert 0 < bare["iter"] < 100  # and the run stopped after the step that met it

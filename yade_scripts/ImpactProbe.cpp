@@ -106,16 +106,20 @@ boost::python::dict ImpactProbe::contactCounts(Real overlapFraction) const
 boost::python::dict ImpactProbe::granuleArrays(Body::id_t first) const
 {
 	namespace py = boost::python;
-	py::list x, y, vx, vy, mass, radius;
-	const Scene* sc = Omega::instance().getScene().get();
+	py::list x, y, vx, vy, fx, fy, mass, radius;
+	Scene*   sc = Omega::instance().getScene().get();
+	sc->forces.sync();
 	for (const auto& b : *sc->bodies) {
 		if (!b || b->id < first) continue;
 		const auto sphere = dynamic_cast<const Sphere*>(b->shape.get());
 		if (!sphere) continue;
+		const Vector3r& f = sc->forces.getForce(b->id);
 		x.append(b->state->pos[0]);
 		y.append(b->state->pos[1]);
 		vx.append(b->state->vel[0]);
 		vy.append(b->state->vel[1]);
+		fx.append(f[0]);
+		fy.append(f[1]);
 		mass.append(b->state->mass);
 		radius.append(sphere->radius);
 	}
@@ -124,6 +128,8 @@ boost::python::dict ImpactProbe::granuleArrays(Body::id_t first) const
 	out["y"]      = y;
 	out["vx"]     = vx;
 	out["vy"]     = vy;
+	out["fx"]     = fx;
+	out["fy"]     = fy;
 	out["mass"]   = mass;
 	out["radius"] = radius;
 	return out;

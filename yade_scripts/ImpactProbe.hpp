@@ -29,7 +29,7 @@ public:
 		((Real,maxDtRatio,0,Attr::readonly,"Largest $\\Delta t/\\Delta t_c$ seen since the last reset; above 1 the integration is unstable."))
 		,
 		/*ctor*/,
-		.def("granuleArrays",&ImpactProbe::granuleArrays,(boost::python::arg("first")=0),"Positions, velocities, masses and radii of the spheres with id >= first, as a dict of lists x, y, vx, vy, mass, radius.")
+		.def("granuleArrays",&ImpactProbe::granuleArrays,(boost::python::arg("first")=0),"Positions, velocities, forces of the last step's contacts, masses and radii of the spheres with id >= first, as a dict of lists x, y, vx, vy, fx, fy, mass, radius.")
 		.def("resetStability",&ImpactProbe::resetStability,"Forget the stability record (minCriticalDt, knMax, maxDtRatio).")
 		.def("checkStability",&ImpactProbe::checkStability,"Find the critical step of the contacts now (what the engine does every stabilityPeriod steps).")
 		.def("markContacts",&ImpactProbe::markContacts,"Remember the pairs in contact now (the moment of impact), for :yref:`contactCounts<ImpactProbe.contactCounts>`.")

@@ -1,17 +1,18 @@
 """Drive the piston into a jammed state and record the shock (SPEC section 3, step 4).
 
 Runs inside YADE. The left wall moves right at u_p, no damping, fixed time step (NVE). Every
-record_interval the recorder stores per granule x, y, v_x, v_y and the scene's scalars; the piston
-work W is summed every step by the ImpactProbe engine (yade_scripts/ImpactProbe.cpp). The run stops
-by itself when the front (v_x above v_front) reaches the far zone next to the right wall, or at
-t_max, and stops with a message naming the likely cause when it blows up (a non-finite state, an
-overlap past a quarter of the contact's diameter, or an energy balance that is off). Output: one
-directory with params.json, series.npz, log.txt and summary.json.
+record_interval the recorder stores per granule x, y, v_x, v_y and the scene's scalars, all at one
+instant (Recorder.record); the piston work W is summed every step by the ImpactProbe engine
+(yade_scripts/ImpactProbe.cpp). The run stops by itself when the front (v_x above the lowest
+threshold, yade_scripts/rules.py) reaches the far zone next to the right wall, or at t_max, and stops
+with a message naming the likely cause when it blows up (a non-finite state, an energy balance that
+is off) or an overlap passes the law's range. Output: one directory with params.json, series.npz,
+log.txt and summary.json.
 
-Status of a run: "ok"; "beyond-law" (stopped when an overlap passed the law's range: what it
-recorded is analysed, flagged); "unstable" (the step exceeded the critical step of the contacts
-reached, found every step by the probe) and "blown-up" (non-finite state, energy balance off): no
-number of these is analysed.
+Status of a run (rules.judge gives the order): "ok"; "beyond-law" (stopped when an overlap passed
+the law's range: what it recorded is analysed, flagged); "unstable" (the step exceeded the critical
+step of the contacts reached, found every few steps by the probe) and "blown-up" (non-finite state,
+energy balance off, whatever else happened): no number of these is analysed.
 """
 
 import dataclasses
@@ -23,11 +24,11 @@ import numpy as np
 from yade import wrapper
 
 from contact_law import Material, Pair
-from yade_scripts import scene
+from yade_scripts import rules, scene
 from yade_scripts.jam import load_state
+from yade_scripts.laws import brake_law, run_checked
 from yade_scripts.params import ImpactParams
-from yade_scripts.laws import brake_law
-from yade_scripts.provenance import atomic_write_json, versions
+from yade_scripts.provenance import atomic_path, atomic_write_json, versions
 
 O = wrapper.Omega()
 
@@ -36,10 +37,6 @@ O = wrapper.Omega()
 STABILITY_PERIOD = 10
 #: Steps after impact before the energy balance is judged.
 BALANCE_AFTER_STEPS = 20
-
-
-class BlowUp(RuntimeError):
-    """The integration failed; the message names the likely cause."""
 
 
 class Recorder:
@@ -52,7 +49,8 @@ class Recorder:
         self.max_overlap_fraction = max_overlap_fraction
         self.t0, self.iter0 = O.time, O.iter  # the moment of impact
         self.law = brake_law()
-        _, _, self.mass, self.radius = scene.granule_arrays()
+        granules = scene.granule_arrays()
+        self.mass, self.radius = granules.mass, granules.radius
         probe.markContacts()  # new contacts are those whose pair is not in contact now
         self.E_p0 = self.law.totalPlasticDissipation()
         self.KE0 = scene.kinetic_energy()
@@ -66,16 +64,23 @@ class Recorder:
         self.seconds = 0.0
 
     def record(self, during_step=False):
-        """One record. during_step: called by a PyRunner after the integrator, where O.iter and
-        O.time still name the step being finished."""
+        """One record, every quantity at the same instant t_n. during_step: called by a PyRunner
+        after the integrator, where the forces, W, U and E_p are those of the positions x_n at
+        which this step's contacts were computed (O.time is still t_n), while the integrator has
+        already moved the granules to x_{n+1} with the half-step velocities v_{n+1/2}. The
+        granules are taken back to t_n: x_n = x_{n+1} - dt v_{n+1/2}, v_n = v_{n+1/2} - dt/2 F_n/m
+        (the velocity-Verlet velocity), and KE is that of v_n. Outside a step (before the first),
+        the scene is at rest and is recorded as it is."""
         start = time.perf_counter()
-        ahead = 1 if during_step else 0
-        pos, vel, _, _ = scene.granule_arrays()
+        pos, vel, force = scene.granule_arrays()[:3]
+        x_piston = scene.wall_faces()[0]
+        if during_step:
+            pos = pos - O.dt * vel
+            vel = vel - (0.5 * O.dt / self.mass)[:, None] * force
+            x_piston -= O.dt * O.bodies[scene.LEFT].state.vel[0]
         ke = float(0.5 * np.sum(self.mass * np.sum(vel**2, axis=1)))
-        F_piston = -O.forces.f(scene.LEFT)[0]
-        W = self.probe.work  # to the positions of this step's contacts, the moment of U and E_p
-        row = {"t": O.time + ahead * O.dt - self.t0, "step": O.iter + ahead - self.iter0, "dt": O.dt,
-               "x_piston": scene.wall_faces()[0], "F_piston": F_piston, "W": W, "KE": ke,
+        row = {"t": O.time - self.t0, "step": O.iter - self.iter0, "dt": O.dt,
+               "x_piston": x_piston, "F_piston": -O.forces.f(scene.LEFT)[0], "W": self.probe.work, "KE": ke,
                "U": self.law.elasticEnergy(), "E_p": self.law.totalPlasticDissipation() - self.E_p0,
                **self.probe.contactCounts(self.max_overlap_fraction)}
         for k, v in row.items():
@@ -92,9 +97,7 @@ class Recorder:
         return row, pos, vel
 
     def balance_error(self, row):
-        """(W - dKE - dU - dE_p) / W."""
-        stored = (row["KE"] - self.KE0) + (row["U"] - self.U0) + row["E_p"]
-        return (row["W"] - stored) / row["W"] if row["W"] > 0 else 0.0
+        return rules.balance_error(row["W"], row["KE"] - self.KE0, row["U"] - self.U0, row["E_p"])
 
     def save(self, path, extra):
         arrays = {k: np.asarray(v) for k, v in self.columns.items()}
@@ -104,15 +107,14 @@ class Recorder:
         arrays.update({f"snapshot_{k}": np.concatenate(v) if v else np.zeros(0)
                        for k, v in self.snapshots.items()})
         arrays.update({k: np.asarray(v) for k, v in extra.items()})
-        tmp = Path(str(path) + ".tmp.npz")
-        np.savez_compressed(tmp, **arrays)
-        tmp.replace(path)
+        with atomic_path(path) as tmp:
+            np.savez_compressed(tmp, **arrays)
 
 
 def collision_time(u_p):
     """Hertz contact duration of the two smallest granules meeting at u_p,
     t_c = 2.87 (m*^2 / (R* E*^2 u_p))^(1/5): the shortest event of the shock a step must resolve."""
-    _, _, mass, radius = scene.granule_arrays()
+    _, _, _, mass, radius = scene.granule_arrays()
     i = int(np.argmin(radius))
     pair = Pair.of(Material.brass260(), radius[i], radius[i])
     m_star = mass[i] / 2
@@ -133,8 +135,10 @@ def blow_up_cause(params, reason):
             f"the piston speed u_p = {params.u_p:g} m/s is likely too strong for the model")
 
 
-def run(state_dir, params: ImpactParams, out_dir, log=print):
-    """One impact from a cached state. Returns the summary dict (also written to summary.json)."""
+def run(state_dir, params: ImpactParams, out_dir, request: dict, log=print):
+    """One impact from a cached state. Returns the summary dict (also written to summary.json,
+    its "status" one of rules.EXIT_CODES). request: what params.json records as the run's request
+    (yade_scripts.params.run_request), by which campaigns judge a run done."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "summary.json").unlink(missing_ok=True)
@@ -169,50 +173,58 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
     recorder = Recorder(probe, params.overlap_limit)
 
     x_right = scene.wall_faces()[1]
+    v_front = rules.lowest_threshold(params.u_p)
     outcome = {"reason": None, "status": "ok"}
 
     def check():
-        """Record, then stop the run (after this step) if it is done or blown up."""
+        """Record, then stop the run (after this step) if it is done, past the law or failed."""
         row, pos, vel = recorder.record(during_step=True)
-        reason, status = None, "ok"
         err = recorder.balance_error(row)
-        if probe.maxDtRatio > 1:  # before anything else: past it no number means anything
-            reason, status = (f"unstable time step: dt = {O.dt:g} s exceeds the critical step "
-                              f"{probe.minCriticalDt:.3g} s of the contacts reached by t = {row['t']:.3g} s "
-                              f"(2 sqrt(m/K) of the stiffest granule); lower dt or set dt_safety"), "unstable"
-        elif not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
-            reason, status = blow_up_cause(params, "non-finite positions or velocities"), "blown-up"
-        elif row["max_overlap_ratio"] > 1.0:
-            reason, status = (f"an overlap exceeds {params.overlap_limit:g} of the contact's diameter at "
-                              f"t = {row['t']:.3g} s: past it the law is not meaningful (SPEC 2), so the run "
-                              f"stops there and is flagged"), "beyond-law"
-        # judged once the first impulse is spread over a few steps: until then the half-step lead of
-        # the leapfrog's velocities (KE) over its positions (U, W) is a large share of a small W
-        elif abs(err) > params.energy_tol and row["step"] >= BALANCE_AFTER_STEPS and row["W"] > 1e-3 * abs(recorder.U0):
-            reason, status = blow_up_cause(params, f"energy balance off by {err:.1%} of the piston work"), "blown-up"
-        elif np.any(pos[vel[:, 0] > params.v_front, 0] > x_right - params.far_zone):
-            reason = f"front reached {params.far_zone:g} m from the right wall"
+        # judged once the first impulse is spread over a few steps and W is not round-off of U
+        balance_judged = row["step"] >= BALANCE_AFTER_STEPS and row["W"] > 1e-3 * abs(recorder.U0)
+        status = rules.judge(
+            unstable=probe.maxDtRatio > 1, finite=bool(np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))),
+            balance_off=balance_judged and not abs(err) <= params.energy_tol,
+            overlap_ratio=row["max_overlap_ratio"],
+            front_arrived=bool(np.any(pos[vel[:, 0] > v_front, 0] > x_right - params.far_zone)),
+            time_up=row["t"] >= params.t_max - 0.5 * params.dt)
+        if status is None:
+            if len(recorder.columns["t"]) % 20 == 0:
+                log(f"impact: t {row['t']:.4g} s, step {row['step']}, W {row['W']:.4g} J, "
+                    f"balance {err:+.2e}, max v_x {vel[:, 0].max():.3g} m/s")
+            return
+        if status == "unstable":
+            reason = (f"unstable time step: dt = {O.dt:g} s exceeds the critical step "
+                      f"{probe.minCriticalDt:.3g} s of the contacts reached by t = {row['t']:.3g} s "
+                      f"(2 sqrt(m/K) of the stiffest granule); lower dt or set dt_safety")
+        elif status == "blown-up":
+            what = (f"energy balance off by {err:.1%} of the piston work" if np.isfinite(pos).all()
+                    and np.isfinite(vel).all() else "non-finite positions or velocities")
+            reason = blow_up_cause(params, what)
+        elif status == "beyond-law":
+            reason = (f"an overlap exceeds {params.overlap_limit:g} of the contact's diameter at "
+                      f"t = {row['t']:.3g} s: past it the law is not meaningful (SPEC 2), so the run "
+                      f"stops there and is flagged")
         elif row["t"] >= params.t_max - 0.5 * params.dt:
             reason = f"time limit t_max = {params.t_max:g} s"
-        if reason is not None:
-            outcome.update(reason=reason, status=status)
-            O.stopAtIter = O.iter + 1  # the loop stops when this step ends
-        elif len(recorder.columns["t"]) % 20 == 0:
-            log(f"impact: t {row['t']:.4g} s, step {row['step']}, W {row['W']:.4g} J, "
-                f"balance {err:+.2e}, max v_x {vel[:, 0].max():.3g} m/s")
+        else:
+            reason = f"front ({v_front:g} m/s) reached {params.far_zone:g} m from the right wall"
+        outcome.update(reason=reason, status=status)
+        O.stopAtIter = O.iter + 1  # the loop stops when this step ends
 
     # one O.run for the whole impact, the recorder called by a PyRunner: O.run(n, wait=True) in a
     # loop would wait in 40 ms slices, which cost a third of the run
     import builtins
     builtins._impact_check = check  # PyRunner commands run in the global namespace
-    # first at the end of step O.iter + n - 1, i.e. after n steps, then every n steps
+    # first in the step whose contacts see the positions after n steps (t = n dt: the recorder
+    # takes every quantity back to that instant), then every n steps
     if params.dt_safety > 0:  # the step changes: record by simulated time
         runner = wrapper.PyRunner(virtPeriod=params.record_interval, command="_impact_check()")
         runner.virtLast = O.time
         max_steps = 10**9  # the stop rules end the run (t_max among them)
     else:
         runner = wrapper.PyRunner(iterPeriod=steps_per_record, command="_impact_check()",
-                                  firstIterRun=O.iter + steps_per_record - 1)
+                                  firstIterRun=O.iter + steps_per_record)
         max_steps = int(math.ceil(params.t_max / params.dt)) + steps_per_record
     O.engines = O.engines + [runner]
     t0 = time.time()
@@ -220,10 +232,10 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
     probe.checkStability()
     critical_dt_at_impact = probe.criticalDt
     probe.resetStability()
-    O.run(max_steps, True)
+    run_checked(max_steps)
     reason, status = outcome["reason"] or f"time limit t_max = {params.t_max:g} s", outcome["status"]
     if status != "ok":
-        log(f"impact: STOPPED, {reason}")
+        log(f"impact: STOPPED ({status}), {reason}")
     wall = time.time() - t0
     last = {k: v[-1] for k, v in recorder.columns.items()}
     summary = {"key": out_dir.name, "status": status, "stop_reason": reason, "law": law,
@@ -246,8 +258,6 @@ def run(state_dir, params: ImpactParams, out_dir, log=print):
     summary["save_s"] = time.perf_counter() - saving
     atomic_write_json(out_dir / "params.json", {"impact": dataclasses.asdict(params), "law": law,
                                                 "state": manifest["params"], "state_dir": str(state_dir),
-                                                "versions": versions()})
+                                                "request": request, "versions": versions()})
     atomic_write_json(out_dir / "summary.json", summary)
-    if status != "ok":
-        raise BlowUp(reason)
     return summary

@@ -13,7 +13,6 @@ import dataclasses
 import fcntl
 import json
 import math
-import os
 import time
 from pathlib import Path
 
@@ -23,10 +22,10 @@ from yade import wrapper
 from contact_law import Material
 from yade_scripts import packing as pk
 from yade_scripts import scene
-from yade_scripts.laws import brake_law
+from yade_scripts.laws import brake_law, run_checked
 from yade_scripts.params import JamParams
-from yade_scripts.provenance import (STATE_SOURCES, atomic_write_json, file_sha256, sources_hash,
-                                     versions)
+from yade_scripts.provenance import (STATE_SOURCES, atomic_path, atomic_write_json, file_sha256,
+                                     sources_hash, versions)
 
 O = wrapper.Omega()
 
@@ -37,7 +36,7 @@ def relax(ke_max, damping, log, max_steps=2_000_000, check_every=200, min_steps=
     O.dt = 0.3 * scene.critical_time_step()
     steps, ke = 0, math.inf
     while steps < max_steps:
-        O.run(check_every, True)
+        run_checked(check_every)
         steps += check_every
         ke = scene.kinetic_energy()
         if steps % (50 * check_every) == 0:
@@ -61,14 +60,13 @@ def contact_report():
 
 def save_network(path, **extra):
     """Granules and contact network of the current scene (for force-chain figures and bounds)."""
-    pos, _, mass, radius = scene.granule_arrays()
+    pos, _, _, mass, radius = scene.granule_arrays()
     c = brake_law().contactArrays()
     arrays = {f"contact_{k}": np.asarray(v) for k, v in c.items()}
     arrays.update(x=pos[:, 0], y=pos[:, 1], mass=mass, radius=radius, faces=np.asarray(scene.wall_faces()))
     arrays.update(extra)
-    tmp = Path(str(path) + ".tmp.npz")
-    np.savez_compressed(tmp, **arrays)
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        np.savez_compressed(tmp, **arrays)
 
 
 def build_state(params: JamParams, log=print, elastic_dir: Path | None = None) -> dict:
@@ -157,9 +155,8 @@ def build_and_save(params: JamParams, directory: Path, log, elastic_dir: Path | 
     report = build_state(params, log, elastic_dir)
     fill_xy = np.asarray(report.pop("fill_xy"))
     save_network(directory / "network.npz", fill_x=fill_xy[:, 0], fill_y=fill_xy[:, 1])
-    tmp = directory / f"state.{os.getpid()}.tmp.yade.gz"
-    O.save(str(tmp))
-    os.replace(tmp, directory / "state.yade.gz")
+    with atomic_path(directory / "state.yade.gz") as tmp:
+        O.save(str(tmp))
     atomic_write_json(directory / "manifest.json", {
         "params": params.as_dict(), "code": sources_hash(STATE_SOURCES),
         "sha256": file_sha256(directory / "state.yade.gz"), "report": report, "versions": versions()})

@@ -56,3 +56,33 @@ def use_yade_hertz_mindlin(omega=None):
     loop.physDispatcher.functors = [wrapper.Ip2_FrictMat_FrictMat_MindlinPhys()]
     loop.lawDispatcher.functors = [wrapper.Law2_ScGeom_MindlinPhys_Mindlin()]
     omega.interactions.clear()
+
+
+def _brake_ip2(omega):
+    for engine in omega.engines:
+        if isinstance(engine, wrapper.InteractionLoop):
+            for functor in engine.physDispatcher.functors:
+                if isinstance(functor, wrapper.Ip2_BrakeMat_BrakeMat_BrakePhys):
+                    return functor
+    return None
+
+
+def check_materials(omega=None):
+    """Raise ValueError naming the attribute if a BrakeMat of the scene was made invalid after its
+    construction (young, poisson and density are inherited and checked only here and by the Ip2)."""
+    omega = omega or wrapper.Omega()
+    for material in omega.materials:
+        if isinstance(material, wrapper.BrakeMat):
+            material.check()
+
+
+def run_checked(steps, omega=None):
+    """O.run(steps, wait) with the law's errors raised in Python: the materials are checked before
+    the run, and an error the Ip2 functor met inside the parallel loop (which stops the run after
+    that step) is raised after it."""
+    omega = omega or wrapper.Omega()
+    check_materials(omega)
+    omega.run(int(steps), True)
+    ip2 = _brake_ip2(omega)
+    if ip2 is not None and ip2.error:
+        raise ValueError(ip2.error)

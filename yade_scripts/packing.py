@@ -218,12 +218,19 @@ def minimise(packing: Packing, energy: HertzEnergy, force_tol: float = 1e-6, max
     return float(np.abs(grad).max())
 
 
-def pressure(packing: Packing, energy: HertzEnergy, depth: float = STRESS_DEPTH):
-    """(P0, sigma_xx, sigma_yy) from the wall forces, SPEC section 3 (compressive stresses > 0)."""
-    F = energy.wall_forces(packing.xy, (packing.x_left, packing.x_right, packing.y_top))
-    sigma_xx = 0.5 * (F[0] + F[1]) / (packing.y_top * depth)
-    sigma_yy = 0.5 * (F[2] + F[3]) / (packing.length * depth)
+def stress_from_wall_forces(F, length: float, width: float, depth: float = STRESS_DEPTH):
+    """(P0, sigma_xx, sigma_yy) from the normal forces on the left, right, bottom and top walls
+    (compressive > 0), SPEC section 3: each wall pair's mean force over its face, depth the
+    out-of-plane thickness. The one rule for P0, used by the minimiser and by the YADE scene."""
+    sigma_xx = 0.5 * (F[0] + F[1]) / (width * depth)
+    sigma_yy = 0.5 * (F[2] + F[3]) / (length * depth)
     return 0.5 * (sigma_xx + sigma_yy), sigma_xx, sigma_yy
+
+
+def pressure(packing: Packing, energy: HertzEnergy, depth: float = STRESS_DEPTH):
+    """(P0, sigma_xx, sigma_yy) of a packing from its wall forces."""
+    F = energy.wall_forces(packing.xy, (packing.x_left, packing.x_right, packing.y_top))
+    return stress_from_wall_forces(F, packing.length, packing.y_top, depth)
 
 
 def jam(packing: Packing, material: Material, P0: float, rel_tol: float = 0.005, log=print):

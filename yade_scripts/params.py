@@ -9,8 +9,10 @@ import dataclasses
 import hashlib
 import json
 import math
+from pathlib import Path
 
 from yade_scripts.packing import Channel
+from yade_scripts.provenance import RUN_SOURCES, sources_hash
 
 LAWS = ("hertz", "brake")
 DEFAULT_CHANNEL = Channel()
@@ -58,7 +60,6 @@ class ImpactParams:
     dt_safety: float = 0.0
     record_interval: float = 1e-5  # s
     t_max: float = 0.05  # s
-    v_front: float = 0.005  # m/s, front threshold used by the stop rule
     far_zone: float = 0.2  # m, the run stops when the front gets this close to the right wall
     energy_tol: float = 0.05  # relative imbalance of W = dKE + dU + dE_p that counts as a blow-up
     overlap_limit: float = 0.25  # largest overlap / contact diameter before the run is stopped
@@ -78,11 +79,36 @@ class ImpactParams:
             raise ValueError("need record_interval >= dt and t_max > dt")
 
     def key(self, state_key: str) -> str:
-        """The state's key, u_p and the step, then the options that differ from their defaults."""
+        """The state's key, u_p and the step, then the options that differ from their defaults:
+        spelled out for the recording and the rotations, as a short hash for the others (t_max,
+        far_zone, overlap_limit, ...), so that every option that changes a number changes the key."""
         step = f"dt=auto{self.dt_safety:g}" if self.dt_safety > 0 else f"dt={self.dt:g}"
         key = f"{state_key}~u_p={self.u_p:g}mps~{step}"
         if self.record_interval != ImpactParams.record_interval:
             key += f"~rec={self.record_interval:g}"
         if self.free_rotations:
             key += "~rot=free"
+        spelled = ("u_p", "dt", "dt_safety", "record_interval", "free_rotations")
+        rest = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                if f.name not in spelled and getattr(self, f.name) != f.default}
+        if rest:
+            key += "~opt=" + hashlib.sha256(json.dumps(rest, sort_keys=True).encode()).hexdigest()[:8]
         return key
+
+
+def run_request(jam: JamParams, impact: ImpactParams) -> dict:
+    """Everything a run's numbers depend on: its parameters and the hash of the code that makes
+    them. A run records it (params.json "request"); it is done only when that equals this."""
+    return json.loads(json.dumps({"jam": jam.as_dict(), "impact": dataclasses.asdict(impact),
+                                  "code": sources_hash(RUN_SOURCES)}))
+
+
+def run_is_done(directory, request: dict) -> bool:
+    """A finished run (summary.json) whose recorded request equals `request`: not one made by hand
+    with other options, by other code, or interrupted."""
+    directory = Path(directory)
+    try:
+        recorded = json.loads((directory / "params.json").read_text()).get("request")
+        return (directory / "summary.json").exists() and recorded == request
+    except (OSError, json.JSONDecodeError):
+        return False

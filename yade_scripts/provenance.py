@@ -1,5 +1,6 @@
 """Provenance and safe files: code hashes, versions, atomic writes. Plain Python (no YADE needed)."""
 
+import contextlib
 import hashlib
 import json
 import os
@@ -14,10 +15,10 @@ WORK = Path(os.environ.get("SHOCK_WORKDIR", str(ROOT))).resolve()
 #: Sources that decide what a jammed state is; a change to any of them invalidates cached states.
 STATE_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brass260.json",
                  "contact_law/brake.py", "yade_scripts/laws.py", "yade_scripts/packing.py",
-                 "yade_scripts/scene.py", "yade_scripts/jam.py", "yade_scripts/params.py")
+                 "yade_scripts/scene.py", "yade_scripts/jam.py", "yade_scripts/params.py",
+                 "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp")  # the probe's critical step sets the relaxation's
 #: Sources that decide what a run records (a change reruns campaign runs).
-RUN_SOURCES = STATE_SOURCES + ("yade_scripts/impact.py", "yade_scripts/run.py", "yade_scripts/ImpactProbe.cpp",
-                               "yade_scripts/ImpactProbe.hpp")
+RUN_SOURCES = STATE_SOURCES + ("yade_scripts/impact.py", "yade_scripts/rules.py", "yade_scripts/run.py")
 PLUGIN_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brass260.json",
                   "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp")
 
@@ -59,15 +60,40 @@ def versions() -> dict:
     return {"yade": yade_version, "plugin": sources_hash(PLUGIN_SOURCES), "git": git_revision()}
 
 
-def atomic_write_text(path, text: str):
+@contextlib.contextmanager
+def atomic_path(path):
+    """A fresh temporary path beside `path` to write to; on success it replaces `path` with the
+    umask's permissions (mkstemp alone gives 0600: collaborators could not read the results), on
+    failure it is removed. The temporary name keeps the suffixes (.npz, .yade.gz) that writers
+    such as numpy and O.save go by, and is unique, so two writers never share it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    extensions = "".join(s for s in path.suffixes if s[1:].isalpha())  # .json, .npz, .yade.gz
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name[:len(path.name) - len(extensions)] + ".",
+                               suffix=".tmp" + extensions)
+    os.close(fd)
+    try:
+        yield tmp
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def atomic_write_text(path, text: str):
+    with atomic_path(path) as tmp:
+        with open(tmp, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
 
 
 def atomic_write_json(path, data):

@@ -4,20 +4,26 @@
     bin/yade-batch table.txt yade_scripts/run.py      (one run per line: columns named as the options)
 
 Writes runs/<key>/ (params.json, series.npz, log.txt, summary.json) and prints the summary line.
-Exit status: 0 done, 1 bad input, 2 stopped early (status beyond-law, unstable or blown-up in summary.json).
+A run is locked while it runs: a second process asking for the same run waits for the first, then
+reuses its result if it is done with the same request (parameters and code), as a state is reused.
+Exit status (yade_scripts/rules.py): 0 a result (status ok, or beyond-law: stopped where an overlap
+passed the law's range, analysed and flagged), 1 bad input, 3 unstable, 4 blown-up (these two give
+no numbers).
 """
 
 import argparse
 import dataclasses
+import fcntl
 import json
 import os
 import sys
 from pathlib import Path
 
 from yade_scripts import packing as pk
-from yade_scripts.impact import BlowUp, run
+from yade_scripts.impact import run
 from yade_scripts.jam import jammed_state
-from yade_scripts.params import IMPACT_OPTIONS, ImpactParams, JamParams
+from yade_scripts.params import IMPACT_OPTIONS, ImpactParams, JamParams, run_is_done, run_request
+from yade_scripts.rules import EXIT_BAD_INPUT, EXIT_CODES, UNUSABLE
 
 # the defaults are those of the parameter classes, so they are written in one place
 DEFAULTS = dict(P0=102e3, u_p=10.0, law=JamParams.law, **dataclasses.asdict(pk.Channel()),
@@ -58,28 +64,39 @@ def main(argv):
             u_p=a.u_p, **{k: getattr(a, k) for k in IMPACT_OPTIONS})
     except ValueError as error:  # before any work
         print(f"run: bad input: {error}", file=sys.stderr)
-        return 1
+        return EXIT_BAD_INPUT
     state = jammed_state(jam_params, a.states)
     if impact_params is None:
         print(json.dumps(json.loads((state / "manifest.json").read_text())["report"], default=float))
         return 0
     out = Path(a.runs) / impact_params.key(jam_params.key)
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "log.txt", "w") as log_file:
-        def log(msg):
-            print(msg)
-            log_file.write(msg + "\n")
-            log_file.flush()
+    request = run_request(jam_params, impact_params)
+    # one writer per run directory: a second process waits, then reuses a finished run
+    with open(out / ".lock", "w") as lock:
         try:
-            summary = run(state, impact_params, out, log)
-        except ValueError as error:
-            print(f"run: bad input: {error}", file=sys.stderr)
-            return 1
-        except BlowUp as error:
-            print(f"run: stopped early: {error}", file=sys.stderr)
-            return 2
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            print(f"run: {out} is being written by another process: waiting for it", flush=True)
+            fcntl.flock(lock, fcntl.LOCK_EX)
+        if run_is_done(out, request):
+            print(f"run: reusing {out} (done with the same parameters and code)")
+            summary = json.loads((out / "summary.json").read_text())
+        else:
+            with open(out / "log.txt", "w") as log_file:
+                def log(msg):
+                    print(msg)
+                    log_file.write(msg + "\n")
+                    log_file.flush()
+                try:
+                    summary = run(state, impact_params, out, request, log)
+                except ValueError as error:
+                    print(f"run: bad input: {error}", file=sys.stderr)
+                    return EXIT_BAD_INPUT
+    if summary["status"] in UNUSABLE:
+        print(f"run: stopped early ({summary['status']}, no numbers): {summary['stop_reason']}", file=sys.stderr)
     print("summary: " + json.dumps(summary, default=float))
-    return 0
+    return EXIT_CODES[summary["status"]]
 
 
 if __name__ == "__main__":

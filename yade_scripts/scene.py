@@ -5,10 +5,13 @@ of the packing. Granules move in the x-y plane without rotating (frictionless co
 torque on spheres, so blocking rotations changes nothing but the cost).
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from yade import Vector3, utils, wrapper
 
-from yade_scripts.laws import brass, brake_law, contact_engines
+from yade_scripts.laws import brass, contact_engines
+from yade_scripts.packing import stress_from_wall_forces
 
 LEFT, RIGHT, BOTTOM, TOP = 0, 1, 2, 3
 WALLS = (LEFT, RIGHT, BOTTOM, TOP)
@@ -55,12 +58,20 @@ def newton():
 _READER = wrapper.ImpactProbe()  # not an engine of the scene: only its granuleArrays is used
 
 
-def granule_arrays():
-    """Positions (n, 2), velocities (n, 2), masses (n,) and radii (n,) of the granules, read in
-    one C++ pass (ImpactProbe.granuleArrays) rather than a Python loop over bodies."""
+class Granules(NamedTuple):
+    pos: np.ndarray  # (n, 2) m
+    vel: np.ndarray  # (n, 2) m/s
+    force: np.ndarray  # (n, 2) N, of the last step's contacts
+    mass: np.ndarray  # (n,) kg
+    radius: np.ndarray  # (n,) m
+
+
+def granule_arrays() -> Granules:
+    """The granules' state, read in one C++ pass (ImpactProbe.granuleArrays) rather than a Python
+    loop over bodies."""
     a = _READER.granuleArrays(FIRST_GRANULE)
-    return (np.column_stack([a["x"], a["y"]]), np.column_stack([a["vx"], a["vy"]]), np.asarray(a["mass"]),
-            np.asarray(a["radius"]))
+    return Granules(np.column_stack([a["x"], a["y"]]), np.column_stack([a["vx"], a["vy"]]),
+                    np.column_stack([a["fx"], a["fy"]]), np.asarray(a["mass"]), np.asarray(a["radius"]))
 
 
 def wall_faces():
@@ -73,32 +84,25 @@ def wall_faces():
 
 
 def wall_stress(depth):
-    """(P0, sigma_xx, sigma_yy) from the wall forces of the last step (SPEC section 3)."""
+    """(P0, sigma_xx, sigma_yy) from the wall forces of the last step (packing.stress_from_wall_forces)."""
     x_l, x_r, y_b, y_t = wall_faces()
     F = [abs(O.forces.f(w)[axis]) for w, axis in ((LEFT, 0), (RIGHT, 0), (BOTTOM, 1), (TOP, 1))]
-    sigma_xx = 0.5 * (F[0] + F[1]) / ((y_t - y_b) * depth)
-    sigma_yy = 0.5 * (F[2] + F[3]) / ((x_r - x_l) * depth)
-    return 0.5 * (sigma_xx + sigma_yy), sigma_xx, sigma_yy
+    return stress_from_wall_forces(F, x_r - x_l, y_t - y_b, depth)
 
 
 def kinetic_energy():
-    _, vel, mass, _ = granule_arrays()
-    return float(0.5 * np.sum(mass * np.sum(vel**2, axis=1)))
+    g = granule_arrays()
+    return float(0.5 * np.sum(g.mass * np.sum(g.vel**2, axis=1)))
 
 
 def critical_time_step():
-    """2 sqrt(m / K) minimised over granules, K the sum of their contact stiffnesses now (the
-    leapfrog limit of a granule on its springs; the stiffest contacts of a shock come later)."""
-    K = np.zeros(len(O.bodies))
-    c = brake_law().contactArrays()
-    if not c["kn"]:  # contacts are made by the first step
+    """The critical step of the contacts now, by the one rule the run's stability watch applies
+    (ImpactProbe.checkStability): min_i 2 sqrt(m_i / K_i), K_i the largest diagonal term of granule
+    i's contact stiffness; a step above it is unstable for certain."""
+    if O.interactions.countReal() == 0:  # contacts are made by the first step
         O.dt, saved = 1e-9, O.dt
         O.step()
         O.dt = saved
-        c = brake_law().contactArrays()
-    np.add.at(K, np.asarray(c["id1"], dtype=int), c["kn"])
-    np.add.at(K, np.asarray(c["id2"], dtype=int), c["kn"])
-    _, _, mass, _ = granule_arrays()
-    K = K[FIRST_GRANULE:]
-    loaded = K > 0
-    return float(np.min(2 * np.sqrt(mass[loaded] / K[loaded]))) if loaded.any() else float("inf")
+    probe = wrapper.ImpactProbe()
+    probe.checkStability()
+    return float(probe.criticalDt)

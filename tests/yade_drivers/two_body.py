@@ -2,7 +2,8 @@
 
     bin/yade -n -x tests/yade_drivers/two_body.py OUT.json EXPERIMENT [EXPERIMENT...]
 
-Experiments: pair_constants, prescribed_history, collisions, bad_materials, save_load, critical_step.
+Experiments: pair_constants, prescribed_history, switch_mid_load, collisions, bad_materials,
+save_load, critical_step, invalid_material_in_run (run alone: before the fix it ended the process).
 The tests (tests/test_plugin.py) compare these numbers with the numpy law.
 """
 
@@ -13,7 +14,7 @@ import tempfile
 
 from yade import Vector3, utils, wrapper
 
-from yade_scripts.laws import brake_law, brass, contact_engines
+from yade_scripts.laws import brake_law, brass, contact_engines, run_checked
 
 O = wrapper.Omega()
 R_SMALL, R_BIG = 0.01, 0.02
@@ -109,6 +110,64 @@ def prescribed_history():
             records["kn"].append(phys.kn if phys else 0.0)
         records["plastic_dissipation"] = brake_law().totalPlasticDissipation()
         out[f"elastic={elastic}"] = records
+    return out
+
+
+def drive_to(b, overlap, R1=R_SMALL, R2=R_SMALL):
+    """One step that moves body b (kinematic, along x) so that the next step's overlap is `overlap`."""
+    x_next = R1 + R2 - overlap
+    O.bodies[b].state.vel = Vector3((x_next - O.bodies[b].state.pos[0]) / O.dt, 0, 0)
+    O.step()
+
+
+def switch_mid_load():
+    """Two small spheres loaded elastically to 12 d_y, then moved to 40 d_y and the law switched to
+    Brake: its first step is one large loadTo over the virgin curve from an untouched history
+    (composite Simpson over 390 panels); then unloaded to 20 d_y. The history each stage leaves."""
+    mat = new_scene(1e-6, elastic=True)
+    a = add_sphere(0.0, R_SMALL, mat)
+    b = add_sphere(2 * R_SMALL, R_SMALL, mat)
+    for i in (a, b):
+        O.bodies[i].state.blockedDOFs = "xyzXYZ"
+    d_y = 3.0816321131418397e-06  # small-small, from the numpy law; only shapes the path
+    out = {}
+    for k in range(1, 61):  # elastic loading in 60 steps
+        drive_to(b, 12 * d_y * k / 60)
+    drive_to(b, 40 * d_y)  # still elastic: the contact is computed at 12 d_y, then moved to 40 d_y
+    law = brake_law()
+    keys = ("d", "F", "d_max", "F_max", "W_L", "E_p", "d_R", "yielded")
+    out["elastic"] = {f: getattr(phys_of(a, b), f) for f in keys}
+    law.elastic = False
+    drive_to(b, 40 * d_y)  # the first Brake step sees 40 d_y: one loadTo over the virgin curve from 0
+    out["loaded"] = {f: getattr(phys_of(a, b), f) for f in keys}
+    drive_to(b, 20 * d_y)
+    drive_to(b, 20 * d_y)
+    out["unloaded"] = {f: getattr(phys_of(a, b), f) for f in keys}
+    out["plastic_dissipation"] = law.totalPlasticDissipation()
+    return out
+
+
+def invalid_material_in_run():
+    """A material made invalid after construction (an inherited attribute, which no setter checks),
+    then a run in which a new contact forms: the Ip2 functor meets the error inside the parallel
+    interaction loop. Through laws.run_checked it is raised before the run; through a bare O.run
+    the loop must not end the process, and the error is kept on the functor."""
+    out = {}
+    for runner in ("run_checked", "bare"):
+        mat = new_scene(1e-8)
+        add_sphere(-R_SMALL - 1e-7, R_SMALL, mat, vx=+1.0)
+        add_sphere(+R_SMALL + 1e-7, R_SMALL, mat, vx=-1.0)
+        mat.young = -5.0
+        try:
+            if runner == "run_checked":
+                run_checked(100)
+            else:
+                O.run(100, True)
+            out[runner] = {"type": None, "message": ""}
+        except Exception as error:
+            out[runner] = {"type": type(error).__name__, "message": str(error)}
+        ip2 = [f for e in O.engines if isinstance(e, wrapper.InteractionLoop) for f in e.physDispatcher.functors][0]
+        out[runner].update(functor_error=ip2.error, iter=O.iter)
     return out
 
 
@@ -218,11 +277,12 @@ def critical_step():
             "dt": O.dt}
 
 
-EXPERIMENTS = {f.__name__: f for f in (pair_constants, prescribed_history, collisions, bad_materials, save_load,
-                                       critical_step)}
+EXPERIMENTS = {f.__name__: f for f in (pair_constants, prescribed_history, switch_mid_load, collisions,
+                                       bad_materials, save_load, critical_step, invalid_material_in_run)}
+DEFAULT = [name for name in EXPERIMENTS if name != "invalid_material_in_run"]
 
 if __name__ == "__main__":
-    out_path, names = sys.argv[1], sys.argv[2:] or list(EXPERIMENTS)
+    out_path, names = sys.argv[1], sys.argv[2:] or DEFAULT
     results = {name: EXPERIMENTS[name]() for name in names}
     tmp = out_path + ".tmp"
     with open(tmp, "w") as f:
