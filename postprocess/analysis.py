@@ -79,13 +79,15 @@ class RunData:
         """x-t curves, (frames, thresholds)."""
         return profile_fronts(*self.profiles, self.thresholds)
 
-    def front_speeds(self, j):
-        """(front fit, arrival fit) of threshold j over the fit window."""
+    @cached_property
+    def speeds(self):
+        """Per threshold, (front fit, arrival fit) over the fit window."""
         lo, hi = self.fit_window
         centres, means = self.profiles
         t = self.series["t"]
-        return (front_speed(t, self.fronts[:, j], lo, hi),
-                speed_from_arrivals(centres, arrival_times(t, means, self.thresholds[j]), lo, hi))
+        return [(front_speed(t, self.fronts[:, j], lo, hi, bin_width=centres[1] - centres[0]),
+                 speed_from_arrivals(centres, arrival_times(t, means, threshold), lo, hi))
+                for j, threshold in enumerate(self.thresholds)]
 
 
 def piston_work(t, F_piston, u_p):
@@ -118,10 +120,10 @@ def dynamic_pressure(run: RunData) -> float:
 
 def new_contacts_per_distance(run: RunData) -> float:
     """Slope of N_nc against the distance travelled by the lowest-threshold front (1/m), over the
-    samples its speed fit uses (fronts.fit_window)."""
+    samples its speed fit uses (fronts.fit_window); NaN where that fit makes no speed."""
     x = run.fronts[:, 0]
     use = fit_window(x, *run.fit_window)
-    if use.sum() < MIN_FIT_POINTS:
+    if use.sum() < MIN_FIT_POINTS or not np.isfinite(run.speeds[0][0].speed):
         return float("nan")
     return float(np.polyfit(x[use] - run.x_piston0, run.series["n_new"][use], 1)[0])
 
@@ -150,15 +152,15 @@ def analyse(directory) -> dict:
                "balance_error": summary["balance_error"], "max_overlap_ratio": summary["max_overlap_ratio"],
                "dynamic_pressure": dynamic_pressure(run), "N_nc_per_m": new_contacts_per_distance(run),
                "N_nc": int(s["n_new"][-1])})
-    for j, threshold in enumerate(run.thresholds):
-        front, arrival = run.front_speeds(j)
+    for threshold, (front, arrival) in zip(run.thresholds, run.speeds):
         row.update({f"v_front@{threshold:g}": front.speed, f"v_front_err@{threshold:g}": front.stderr,
                     f"v_arrival@{threshold:g}": arrival.speed, f"v_arrival_err@{threshold:g}": arrival.stderr})
-    front, arrival = run.front_speeds(0)
+    front, arrival = run.speeds[0]
     row.update(v_threshold=run.thresholds[0], v_s=front.speed, v_s_err=front.stderr, v_s_points=front.points,
                v_s_reason=front.reason, v_s_t_start=front.t_start, v_s_t_end=front.t_end, fit_x_from=lo,
                fit_x_to=hi, v_s_arrival=arrival.speed, v_s_arrival_err=arrival.stderr,
                v_s_arrival_reason=arrival.reason,
-               # the two estimators agree only where the front is steady over the window
-               front_unsteady=bool(not abs(arrival.speed / front.speed - 1) <= STEADY_TOLERANCE))
+               # the two estimators agree only where the front is steady over the window (NaN: no speed)
+               front_unsteady=bool(abs(arrival.speed / front.speed - 1) > STEADY_TOLERANCE)
+               if np.isfinite(front.speed) and np.isfinite(arrival.speed) else np.nan)
     return row

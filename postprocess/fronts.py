@@ -172,13 +172,19 @@ def fit_window(x_front, x_from, x_to):
     return use
 
 
-def front_speed(t, x_front, x_from, x_to):
-    """Slope of x_front(t) over its fit_window. Too few points or a slope that is not positive make
-    a NaN speed, with the reason."""
+def front_speed(t, x_front, x_from, x_to, bin_width=0.0):
+    """Slope of x_front(t) over its fit_window. Too few points, a slope that is not positive, or a
+    front that crossed fewer than MIN_FIT_POINTS bins (of bin_width) in the window make a NaN speed,
+    with the reason: a front moves through the bins in steps, so a fit over less than a few bins
+    measures the staircase, not the speed (the arrival estimator needs as many bins by its nature)."""
     t, x_front = np.asarray(t, float), np.asarray(x_front, float)
     use = fit_window(x_front, x_from, x_to)
     t, x_front = t[use], x_front[use]
     t_start, t_end = (float(t[0]), float(t[-1])) if len(t) else (np.nan, np.nan)
+    travel = float(x_front.max() - x_front.min()) if len(x_front) else 0.0
+    if len(x_front) >= MIN_FIT_POINTS and travel < (MIN_FIT_POINTS - 1) * bin_width:
+        return FrontSpeed(np.nan, np.nan, t_start, t_end, len(x_front),
+                          f"front crossed {travel / bin_width:.1f} bins of the window, fewer than {MIN_FIT_POINTS - 1}")
     return _speed_fit(t, x_front, t_start, t_end, invert=False)
 
 

@@ -209,3 +209,16 @@ def test_thresholds_of_a_precursor_are_ordered():
     # at every time the lower threshold lies ahead
     ok = np.all(np.isfinite(curves), axis=1)
     assert np.all(np.diff(curves[ok], axis=1) <= 1e-9)
+
+
+def test_a_front_that_crosses_too_few_bins_of_the_window_makes_no_speed():
+    """A strong shock stopped 0.3 ms in entered the window for six records and crossed about one
+    bin: the fit measured the staircase of the bins (620 +- 100 m/s for a front near 1,000 m/s)."""
+    bin_width = 0.05
+    t = np.arange(10) * 1e-5
+    staircase = 0.40 + bin_width * np.floor((t * 1000.0) / bin_width)  # 1 cm per record, 5 cm bins
+    fit = front_speed(t, staircase, 0.4, 3.8, bin_width=bin_width)
+    assert np.isnan(fit.speed) and "fewer than" in fit.reason and fit.points == 10
+    longer = np.arange(40) * 1e-5  # 0.39 m at 1,000 m/s: eight bins
+    fit = front_speed(longer, 0.4 + 1000.0 * longer, 0.4, 3.8, bin_width=bin_width)
+    assert fit.speed == pytest.approx(1000.0, rel=1e-9)
