@@ -9,6 +9,11 @@ debian_version=2025.2.0-1
 sha256=42702372251bf5e8f07a364bdf30533a1318947e4db90435b1f89293dc029156
 tarball=yade_${version}.orig.tar.bz2
 cmake_options=(-DDISABLE_ALL=ON -DENABLE_OPENMP=ON -DENABLE_LOGGER=ON -DCMAKE_BUILD_TYPE=Release)
+# How fast YADE builds, not what it is: YADE's documented unity build (sources compiled in batches
+# of 18, sharing the parse of the boost and Eigen headers) took 944 s instead of 2,685 s on 2 cores
+# and gives bitwise the same runs and the same steps/s (README, "Set-up"), so it stays out of the
+# stamp: a cache built without it is kept.
+build_speed_options=(-DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=18)
 
 root=$cache/yade-$version
 stamp=$root/install/.setup-complete
@@ -58,11 +63,11 @@ tar -xjf "$root/$tarball" -C "$root/src" --strip-components=1
 export PATH=/usr/sbin:/usr/bin:/sbin:/bin
 export CCACHE_DIR=$cache/ccache CCACHE_MAXSIZE=5G CCACHE_BASEDIR=$root
 jobs=${JOBS:-$(nproc)}
-echo "setup: building YADE $version with $jobs jobs (about 30 min on 2 cores without ccache; logs in $root/build)"
+echo "setup: building YADE $version with $jobs jobs (about 16 min on 2 cores; logs in $root/build)"
 mkdir -p "$root/build"
 cmake -S "$root/src" -B "$root/build" -DCMAKE_INSTALL_PREFIX="$root/install" \
       -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
-      "${cmake_options[@]}" > "$root/build/configure.log" 2>&1 \
+      "${cmake_options[@]}" "${build_speed_options[@]}" > "$root/build/configure.log" 2>&1 \
     || { tail -40 "$root/build/configure.log" >&2; echo "setup: ERROR: YADE configure failed" >&2; exit 1; }
 start=$(date +%s)
 make -C "$root/build" -j"$jobs" install > "$root/build/build.log" 2>&1 \
