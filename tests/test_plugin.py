@@ -166,3 +166,13 @@ def test_a_material_made_invalid_after_construction_raises_instead_of_ending_the
     assert bare["type"] is None  # a bare O.run returns ...
     assert bare["functor_error"].startswith("BrakeMat.young must")  # ... with the error kept
     assert 0 < bare["iter"] < 100  # and the run stopped after the step that met it
+
+
+def test_the_relaxation_stops_rattlers_that_damping_cannot(yade_results):
+    """A granule without contacts feels no force, so NewtonIntegrator's damping (proportional to the
+    force) never slows it: the relaxation after the switch to Brake waited 110,000-170,000 steps at
+    212-350 kPa for a few rattlers' rare collisions. They are stopped; the squeezed pair relaxes."""
+    r = yade_results["rattler_relax"]
+    assert r["KE"] <= 1e-12 and r["steps"] < 20_000
+    assert r["stopped"] >= 1 and r["free_velocity"] == 0.0
+    assert 1.0 < r["free_position"] <= 1.0 + 1e-3 * 200 * r["dt"] * 1.001  # stopped at the first check

@@ -31,20 +31,36 @@ O = wrapper.Omega()
 
 
 def relax(ke_max, damping, log, max_steps=2_000_000, check_every=200, min_steps=1000):
-    """Damped steps until the granules' kinetic energy is at most ke_max. Returns (steps, KE)."""
+    """Damped steps until the granules' kinetic energy is at most ke_max. Returns (steps, KE,
+    rattlers stopped). A rattler (a granule without contacts) flies free in its cage, and
+    NewtonIntegrator's damping, proportional to the force, never slows it: after the switch to
+    Brake at 250 kPa the contact network was at rest (net forces ~1e-7 N, no contact on the virgin
+    curve) within 13,000 steps while one rattler at 5.7e-4 m/s held KE at 1.5e-8 J for 110,000
+    more, losing energy only in rare, nearly elastic collisions. Rattlers are stopped at every check."""
     scene.newton().damping = damping
     O.dt = 0.3 * scene.critical_time_step()
-    steps, ke = 0, math.inf
+    steps, ke, stopped = 0, math.inf, 0
     while steps < max_steps:
         run_checked(check_every)
         steps += check_every
+        stopped += stop_rattlers()
         ke = scene.kinetic_energy()
         if steps % (50 * check_every) == 0:
             log(f"relax: {steps} steps, KE {ke:.3g} J")
             O.dt = 0.3 * scene.critical_time_step()  # contacts stiffen or soften as it settles
         if ke <= ke_max and steps >= min_steps:
-            return steps, ke
+            return steps, ke, stopped
     raise RuntimeError(f"relaxation did not reach KE <= {ke_max} J in {max_steps} steps (KE {ke:.3g} J)")
+
+
+def stop_rattlers() -> int:
+    """Zero the velocity of every moving granule that no contact touches (its net force is zero:
+    ForceResetter clears it and only contacts add to it); returns how many."""
+    g = scene.granule_arrays()
+    free = np.flatnonzero(~np.any(g.force, axis=1) & np.any(g.vel, axis=1))
+    for i in free:
+        O.bodies[scene.FIRST_GRANULE + int(i)].state.vel = (0, 0, 0)
+    return len(free)
 
 
 def contact_report():
@@ -79,10 +95,10 @@ def build_state(params: JamParams, log=print, elastic_dir: Path | None = None) -
         packed, numpy_report = pk.jam(fill, Material.brass260(), params.P0, log=log)
         t_min = time.time() - t0
         scene.build(packed, elastic=True)
-        steps, ke = relax(params.ke_max, params.damping, log)
+        steps, ke, stopped = relax(params.ke_max, params.damping, log)
         P, sxx, syy = scene.wall_stress(pk.STRESS_DEPTH)
         report = {"minimisation": numpy_report, "minimisation_time_s": t_min,
-                  "elastic": {"relax_steps": steps, "KE": ke, "P0": P, "sigma_xx": sxx, "sigma_yy": syy,
+                  "elastic": {"relax_steps": steps, "KE": ke, "rattler_stops": stopped, "P0": P, "sigma_xx": sxx, "sigma_yy": syy,
                               "stress_ratio": syy / sxx, **contact_report()}}
         log(f"jam: elastic state P0 {P:.5g} Pa, sigma_yy/sigma_xx {syy / sxx:.3f}, KE {ke:.3g} J")
     else:
@@ -94,9 +110,9 @@ def build_state(params: JamParams, log=print, elastic_dir: Path | None = None) -
         log(f"jam: starting from the elastic state {elastic_dir.name}")
     if params.law == "brake":
         brake_law().elastic = False
-        steps, ke = relax(params.ke_max, params.damping, log)
+        steps, ke, stopped = relax(params.ke_max, params.damping, log)
         P, sxx, syy = scene.wall_stress(pk.STRESS_DEPTH)
-        report["brake"] = {"relax_steps": steps, "KE": ke, "P0": P, "sigma_xx": sxx, "sigma_yy": syy,
+        report["brake"] = {"relax_steps": steps, "KE": ke, "rattler_stops": stopped, "P0": P, "sigma_xx": sxx, "sigma_yy": syy,
                            "stress_ratio": syy / sxx, **contact_report()}
         log(f"jam: after the switch to Brake P0 {P:.5g} Pa, yielded fraction "
             f"{report['brake']['yielded_fraction']:.4f}")

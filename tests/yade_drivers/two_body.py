@@ -3,7 +3,8 @@
     bin/yade -n -x tests/yade_drivers/two_body.py OUT.json EXPERIMENT [EXPERIMENT...]
 
 Experiments: pair_constants, prescribed_history, switch_mid_load, collisions, bad_materials,
-save_load, critical_step, invalid_material_in_run (run alone: before the fix it ended the process).
+save_load, critical_step, rattler_relax, invalid_material_in_run (run alone: before the fix it
+ended the process).
 The tests (tests/test_plugin.py) compare these numbers with the numpy law.
 """
 
@@ -171,6 +172,22 @@ def invalid_material_in_run():
     return out
 
 
+def rattler_relax():
+    """Two small spheres squeezed between two walls, and a third flying free far from them (a
+    rattler): the jam's relaxation to KE <= 1e-12 J, and what it leaves of the rattler's motion."""
+    from yade_scripts.jam import relax
+    mat = new_scene(1e-8)
+    squeeze = 1e-6
+    add_wall(-R_SMALL + squeeze, mat, side=-1)
+    add_sphere(0.0, R_SMALL, mat)
+    add_sphere(2 * R_SMALL - squeeze, R_SMALL, mat)
+    add_wall(3 * R_SMALL - 3 * squeeze, mat, side=+1)
+    free = add_sphere(1.0, R_SMALL, mat, vx=1e-3)
+    steps, ke, stopped = relax(1e-12, 0.7, lambda msg: None)
+    return {"steps": steps, "KE": ke, "stopped": stopped, "free_velocity": O.bodies[free].state.vel[0],
+            "free_position": O.bodies[free].state.pos[0], "dt": O.dt}
+
+
 def collide(v, elastic, wall, dt):
     """A head-on impact at relative speed v; velocities and energies before and after."""
     mat = new_scene(dt, elastic=elastic)
@@ -278,7 +295,8 @@ def critical_step():
 
 
 EXPERIMENTS = {f.__name__: f for f in (pair_constants, prescribed_history, switch_mid_load, collisions,
-                                       bad_materials, save_load, critical_step, invalid_material_in_run)}
+                                       bad_materials, save_load, critical_step, rattler_relax,
+                                       invalid_material_in_run)}
 DEFAULT = [name for name in EXPERIMENTS if name != "invalid_material_in_run"]
 
 if __name__ == "__main__":
