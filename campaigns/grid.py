@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from yade_scripts.packing import Channel
-from yade_scripts.params import IMPACT_OPTIONS, ImpactParams, JamParams, run_is_done, run_request
+from yade_scripts.params import IMPACT_OPTIONS, ImpactParams, JamParams, run_is_done, run_request, state_is_done
 from yade_scripts.rules import EXIT_CODES
 from yade_scripts.provenance import ROOT, WORK, atomic_write_text
 
@@ -301,9 +301,8 @@ def progress(campaign: Campaign, runs_dir: Path, jobs: int, states_dir: Path | N
             running.append(run.key)
     states_left, jamming, state_walls = 0, [], []
     for key, run in campaign.states.items():
-        manifest = states_dir / key / "manifest.json"
-        if manifest.exists() and json.loads(manifest.read_text())["params"] == json.loads(json.dumps(run.jam.as_dict())):
-            state_walls.append(json.loads(manifest.read_text())["report"].get("wall_time_s", 0.0))
+        if state_is_done(states_dir / key, run.jam):
+            state_walls.append(json.loads((states_dir / key / "manifest.json").read_text())["report"]["wall_time_s"])
         else:
             states_left += 1
             if _locked(states_dir / key / ".lock"):

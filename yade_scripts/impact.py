@@ -182,8 +182,9 @@ def run(state_dir, params: ImpactParams, out_dir, request: dict, log=print):
         err = recorder.balance_error(row)
         # judged once the first impulse is spread over a few steps and W is not round-off of U
         balance_judged = row["step"] >= BALANCE_AFTER_STEPS and row["W"] > 1e-3 * abs(recorder.U0)
+        finite = bool(np.all(np.isfinite(pos)) and np.all(np.isfinite(vel)))
         status = rules.judge(
-            unstable=probe.maxDtRatio > 1, finite=bool(np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))),
+            unstable=probe.maxDtRatio > 1, finite=finite,
             balance_off=balance_judged and not abs(err) <= params.energy_tol,
             overlap_ratio=row["max_overlap_ratio"],
             front_arrived=bool(np.any(pos[vel[:, 0] > v_front, 0] > x_right - params.far_zone)),
@@ -198,8 +199,7 @@ def run(state_dir, params: ImpactParams, out_dir, request: dict, log=print):
                       f"{probe.minCriticalDt:.3g} s of the contacts reached by t = {row['t']:.3g} s "
                       f"(2 sqrt(m/K) of the stiffest granule); lower dt or set dt_safety")
         elif status == "blown-up":
-            what = (f"energy balance off by {err:.1%} of the piston work" if np.isfinite(pos).all()
-                    and np.isfinite(vel).all() else "non-finite positions or velocities")
+            what = f"energy balance off by {err:.1%} of the piston work" if finite else "non-finite positions or velocities"
             reason = blow_up_cause(params, what)
         elif status == "beyond-law":
             reason = (f"an overlap exceeds {params.overlap_limit:g} of the contact's diameter at "

@@ -23,7 +23,7 @@ from contact_law import Material
 from yade_scripts import packing as pk
 from yade_scripts import scene
 from yade_scripts.laws import brake_law, run_checked
-from yade_scripts.params import JamParams
+from yade_scripts.params import JamParams, state_is_done
 from yade_scripts.provenance import (STATE_SOURCES, atomic_path, atomic_write_json, file_sha256,
                                      sources_hash, versions)
 
@@ -133,20 +133,6 @@ def build_state(params: JamParams, log=print, elastic_dir: Path | None = None) -
     return report
 
 
-def manifest_matches(directory: Path, params: JamParams) -> bool:
-    manifest = directory / "manifest.json"
-    state = directory / "state.yade.gz"
-    if not (manifest.exists() and state.exists()):
-        return False
-    try:
-        m = json.loads(manifest.read_text())
-    except (OSError, json.JSONDecodeError):
-        return False
-    return (m.get("params") == json.loads(json.dumps(params.as_dict()))
-            and m.get("code") == sources_hash(STATE_SOURCES)
-            and m.get("sha256") == file_sha256(state))
-
-
 def jammed_state(params: JamParams, states_dir="states", log=print) -> Path:
     """Directory of the cached state for params, built (or rebuilt) when missing or not matching."""
     directory = Path(states_dir) / params.key
@@ -154,7 +140,7 @@ def jammed_state(params: JamParams, states_dir="states", log=print) -> Path:
     # one builder at a time: parallel runs of the same state wait for it instead of racing
     with open(directory / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        if manifest_matches(directory, params):
+        if state_is_done(directory, params):
             log(f"jam: reusing {directory}")
             return directory
         if (directory / "state.yade.gz").exists() or (directory / "manifest.json").exists():

@@ -12,7 +12,7 @@ import math
 from pathlib import Path
 
 from yade_scripts.packing import Channel
-from yade_scripts.provenance import RUN_SOURCES, sources_hash
+from yade_scripts.provenance import RUN_SOURCES, STATE_SOURCES, file_sha256, sources_hash
 
 LAWS = ("hertz", "brake")
 DEFAULT_CHANNEL = Channel()
@@ -112,3 +112,19 @@ def run_is_done(directory, request: dict) -> bool:
         return (directory / "summary.json").exists() and recorded == request
     except (OSError, json.JSONDecodeError):
         return False
+
+
+def state_is_done(directory, params: JamParams) -> bool:
+    """A cached state whose manifest (written last) records these parameters and the code that
+    decides a state, and whose file matches its checksum: anything else is rebuilt, never used."""
+    directory = Path(directory)
+    manifest, state = directory / "manifest.json", directory / "state.yade.gz"
+    if not (manifest.exists() and state.exists()):
+        return False
+    try:
+        m = json.loads(manifest.read_text())
+    except (OSError, json.JSONDecodeError):
+        return False
+    return (m.get("params") == json.loads(json.dumps(params.as_dict()))
+            and m.get("code") == sources_hash(STATE_SOURCES)
+            and m.get("sha256") == file_sha256(state))
