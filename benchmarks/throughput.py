@@ -84,28 +84,45 @@ def record_cost(state_dir):
         return json.loads(out.read_text())
 
 
-def lammps(state_dir, steps):
+def lammps(state_dir, steps, fixed_walls, keep_energies=False):
+    """Wall time of `steps` LAMMPS steps of the benchmark's impact; with keep_energies, also the
+    kinetic energy of every step (the cross-check input's output, forces.txt)."""
     network = dict(np.load(state_dir / "network.npz"))
     with tempfile.TemporaryDirectory() as tmp:
         write_data(network, Path(tmp) / "data.lmp")
         script = input_script(network, Material.brass260(), 10.0, 1e-7, steps, record_every=10 * steps,
-                              skin=0.2 * network["radius"].min())
-        script = script.replace("fix out all ave/time 1 1 1 c_fp c_ke file forces.txt\n", "")
+                              skin=0.2 * network["radius"].min(), fixed_walls=fixed_walls)
+        if not keep_energies:
+            script = script.replace("fix out all ave/time 1 1 1 c_fp c_ke file forces.txt\n", "")
         (Path(tmp) / "in.bench").write_text(script)
         t0 = time.perf_counter()
         subprocess.run([LMP, "-in", "in.bench", "-log", "none", "-screen", "none"], cwd=tmp, check=True)
-        return time.perf_counter() - t0
+        wall = time.perf_counter() - t0
+        return (wall, np.loadtxt(Path(tmp) / "forces.txt")[:, 2]) if keep_energies else wall
 
 
-def lammps_rate(state_dir, steps):
+def lammps_rate(state_dir, steps, fixed_walls):
     """LAMMPS steps/s without its start-up: the difference of two run lengths."""
-    t_short, t_long = lammps(state_dir, 100), lammps(state_dir, 100 + steps)
+    t_short, t_long = lammps(state_dir, 100, fixed_walls), lammps(state_dir, 100 + steps, fixed_walls)
     return steps / (t_long - t_short)
+
+
+#: LAMMPS inputs of the same physics: the cross-check's (every wall a region) and the fixed walls as planes.
+LAMMPS_INPUTS = {"region": "walls as regions (cross-check input)", "plane": "fixed walls as planes"}
+
+
+def lammps_energies_agree(state_dir, steps):
+    """Largest relative difference of the kinetic energy, step by step, between the two LAMMPS
+    inputs: they must integrate the same physics for one to stand in for the other."""
+    (_, ke_region), (_, ke_plane) = (lammps(state_dir, steps, w, keep_energies=True) for w in LAMMPS_INPUTS)
+    late = ke_region > 1e-3 * ke_region.max()
+    return float(np.max(np.abs(ke_plane[late] / ke_region[late] - 1)))
 
 
 def measurements(hertz_state, brake_state, steps):
     """(row without the rate, function returning (steps/s, engine seconds)) for every configuration."""
-    out = [({"engine": "LAMMPS", "law": "hertz", "threads": 1}, lambda: (lammps_rate(hertz_state, steps), {}))]
+    out = [({"engine": "LAMMPS", "law": f"hertz, {name}", "threads": 1},
+            lambda walls=walls: (lammps_rate(hertz_state, steps, walls), {})) for walls, name in LAMMPS_INPUTS.items()]
 
     def of_yade(st, law, threads, period=None):
         def measure():
@@ -143,7 +160,9 @@ def main(argv=None):
         total = sum(engine_s.values())
         rows.append({**row, "steps_per_s": fastest, "spread": (fastest - slowest) / fastest,
                      **{f"share_{k}": v / total for k, v in engine_s.items()}})
-    lmp_rate = rows[0]["steps_per_s"]
+    # the baseline is LAMMPS at its fastest input of the same physics (checked below)
+    lmp_rate = max(r["steps_per_s"] for r in rows if r["engine"] == "LAMMPS")
+    ke_difference = lammps_energies_agree(hertz_state, a.steps)
     granules = 1375
     table = pd.DataFrame(rows)
     table["granule_steps_per_s"] = table.steps_per_s * granules
@@ -154,6 +173,8 @@ def main(argv=None):
     shares = [c for c in table.columns if c.startswith("share_")]
     lines = [f"Throughput, full channel (1375 granules), P0 = 102 kPa, u_p = 10 m/s, dt = 1e-7 s, {a.steps} steps",
              f"(each the fastest of {a.repeats} interleaved rounds; spread: (fastest - slowest) / fastest)",
+             f"(/ LAMMPS: against the fastest LAMMPS input, {lmp_rate:.0f} steps/s; its kinetic energy, step by step "
+             f"over {a.steps} steps, differs from the cross-check input's by at most {ke_difference:.1e} of itself)",
              "", "| engine | law | threads | steps/s | spread | granule-steps/s | / LAMMPS | " +
              " | ".join(s[6:] for s in shares) + " |", "|" + "---|" * (7 + len(shares))]
     for _, r in table.iterrows():

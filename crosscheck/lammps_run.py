@@ -45,7 +45,12 @@ def write_data(network: dict, path: Path, margin: float = 0.1):
     path.write_text("\n".join(lines) + "\n")
 
 
-def input_script(network, material: Material, u_p, dt, steps, record_every, skin):
+def input_script(network, material: Material, u_p, dt, steps, record_every, skin, fixed_walls="region"):
+    """The impact in LAMMPS. fixed_walls: "region" (every wall a wall/gran/region, the cross-check's
+    input) or "plane" (the three fixed walls as wall/gran xplane/yplane planes, which LAMMPS
+    evaluates faster; the piston, which moves, stays a region)."""
+    if fixed_walls not in ("region", "plane"):
+        raise ValueError(f"fixed_walls must be 'region' or 'plane', got {fixed_walls!r}")
     x_l, x_r, y_b, y_t = (float(v) for v in network["faces"])
     E, nu, Ew = material.young, material.poisson, wall_modulus(material)
     law = "tangential linear_nohistory 0.0 0.0 damping mass_velocity"  # frictionless, undamped
@@ -58,10 +63,15 @@ def input_script(network, material: Material, u_p, dt, steps, record_every, skin
         "pair_style granular", f"pair_coeff * * hertz/material {E!r} 0.0 {nu!r} {law}",
         f"neighbor {skin!r} bin", "neigh_modify delay 0 every 1 check yes", f"timestep {dt!r}",
         f"variable px equal {u_p!r}*time"]
+    granular = f"granular hertz/material {Ew!r} 0.0 {nu!r} {law}"
     for name, spec in walls.items():
+        if fixed_walls == "plane" and name != "piston":
+            continue
         text.append(f"region {name} {spec}")
-        text.append(f"fix w_{name} all wall/gran/region granular hertz/material {Ew!r} 0.0 {nu!r} {law} "
-                    f"region {name}" + (" contacts" if name == "piston" else ""))
+        text.append(f"fix w_{name} all wall/gran/region {granular} region {name}" + (" contacts" if name == "piston" else ""))
+    if fixed_walls == "plane":
+        text += [f"fix w_right all wall/gran {granular} xplane NULL {x_r!r}",
+                 f"fix w_sides all wall/gran {granular} yplane {y_b!r} {y_t!r}"]
     text += [
         "fix integrate all nve/sphere", "fix plane all enforce2d",
         "compute fp all reduce sum f_w_piston[2]", "compute ke all ke",

@@ -106,3 +106,29 @@ def test_plugin_elastic_switch_equals_yade_hertz_mindlin(small_hertz_run, tmp_pa
     assert r["common"] == r["contacts_plugin"] == r["contacts_mindlin"] > 400
     assert r["max_rel_diff_granules"] < 1e-12
     assert r["max_rel_diff_walls"] < 1e-7  # YADE's hertzian walls: R* = R (1 - 1e-8)
+
+
+def test_fixed_walls_as_planes_integrate_the_same_impact_as_regions(tmp_path):
+    """The benchmark's baseline is LAMMPS at its fastest input (fixed walls as wall/gran planes, 1.2x
+    faster than regions): it must give the cross-check input's physics, step by step."""
+    from crosscheck.lammps_run import input_script
+    n, squeeze = 20, 1e-5  # a chain touching the piston, pressed into the right wall and between bottom and top
+    x = R - squeeze + np.arange(n) * (2 * R - squeeze)
+    y = np.full(n, R - squeeze / 2)
+    x_right = x[-1] + R - squeeze
+    network = {"x": x, "y": y, "radius": np.full(n, R), "mass": np.full(n, BRASS.density * 4 / 3 * math.pi * R**3),
+               "faces": np.array([0.0, x_right, 0.0, 2 * R - squeeze])}
+    energies = {}
+    for walls in ("region", "plane"):
+        directory = tmp_path / walls
+        directory.mkdir()
+        write_data(network, directory / "data.lmp")
+        script = input_script(network, BRASS, 20.0, 1e-7, 3000, 1000, skin=2e-3, fixed_walls=walls)
+        assert ("region right" in script) == (walls == "region") and ("xplane NULL" in script) == (walls == "plane")
+        (directory / "in.impact").write_text(script)
+        subprocess.run([LMP, "-in", "in.impact", "-log", "none", "-screen", "none"], cwd=directory, check=True)
+        energies[walls] = np.loadtxt(directory / "forces.txt")
+    assert energies["region"][-1, 1] > 0 and energies["region"][-1, 2] > 0  # the piston pushes the chain
+    assert np.array_equal(energies["region"], energies["plane"])  # piston force and KE, every step
+    with pytest.raises(ValueError, match="fixed_walls"):
+        input_script(network, BRASS, 20.0, 1e-7, 10, 10, skin=2e-3, fixed_walls="box")
