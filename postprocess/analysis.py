@@ -128,6 +128,20 @@ def new_contacts_per_distance(run: RunData) -> float:
     return float(np.polyfit(x[use] - run.x_piston0, run.series["n_new"][use], 1)[0])
 
 
+#: The overlap, as a fraction of the contact's diameter, past which the law is not meaningful (SPEC 2).
+QUARTER_DIAMETER = 0.25
+
+
+def overlap_record(run: RunData) -> tuple[float, float]:
+    """(the largest overlap of the run as a fraction of its contact's diameter, the time it first
+    passed a quarter diameter, NaN if it never did), from the record of every frame (the probe
+    records the largest overlap over the run's overlap_limit times the diameter)."""
+    s = run.series
+    fraction = np.asarray(s["max_overlap_ratio"], float) * float(run.params["impact"]["overlap_limit"])
+    passed = np.flatnonzero(fraction > QUARTER_DIAMETER)
+    return float(fraction.max()), float(s["t"][passed[0]]) if len(passed) else float("nan")
+
+
 def analyse(directory) -> dict:
     """One summary row for a run directory."""
     run = RunData(Path(directory))
@@ -149,7 +163,8 @@ def analyse(directory) -> dict:
                "W": float(s["W"][-1]), "dEp_over_W": dissipation_ratio(s["E_p"], s["W"]),
                "W_recorded_vs_force": float(piston_work(s["t"], s["F_piston"], run.u_p)[-1] / s["W"][-1] - 1)
                if s["W"][-1] > 0 else np.nan,
-               "balance_error": summary["balance_error"], "max_overlap_ratio": summary["max_overlap_ratio"],
+               "balance_error": summary["balance_error"],
+               **dict(zip(("max_overlap_fraction", "t_quarter_overlap"), overlap_record(run))),
                "dynamic_pressure": dynamic_pressure(run), "N_nc_per_m": new_contacts_per_distance(run),
                "N_nc": int(s["n_new"][-1])})
     for threshold, (front, arrival) in zip(run.thresholds, run.speeds):

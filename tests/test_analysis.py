@@ -1,5 +1,7 @@
 """Energies of a run on synthetic series with closed forms."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -43,3 +45,22 @@ def test_dynamic_pressure_is_the_time_average_from_the_work_not_the_sample_mean(
     assert p_dyn == pytest.approx(exact / (width * STRESS_DEPTH), rel=1e-12)
     sampled = np.mean(F[t >= t1]) / (width * STRESS_DEPTH)
     assert abs(sampled / p_dyn - 1) > 0.01  # the sampling error the work avoids
+
+
+def test_the_largest_overlap_and_when_it_passed_a_quarter_diameter(tmp_path):
+    """The strong shocks run past the default overlap limit (issue 10): each run records how far
+    its largest overlap went, as a fraction of the contact's diameter, and when it passed a quarter."""
+    from postprocess.analysis import overlap_record
+    t = np.linspace(0.0, 1e-3, 11)
+    ratio = np.array([0.0, 0.1, 0.2, 0.3, 0.5, 0.62, 0.64, 0.7, 0.8, 0.9, 0.85])  # of the limit's overlap
+    for name, limit, largest, t_quarter in (("strong", 0.4, 0.36, 6e-4), ("weak", 0.25, 0.225, np.nan)):
+        directory = tmp_path / name
+        directory.mkdir()
+        synthetic_run_dir(directory, 0.4, 70.0, t=t, max_overlap_ratio=ratio)
+        params = json.loads((directory / "params.json").read_text())
+        params["impact"]["overlap_limit"] = limit
+        (directory / "params.json").write_text(json.dumps(params))
+        got = overlap_record(RunData(directory))
+        assert got[0] == pytest.approx(largest)  # 0.9 of the limit
+        # 0.62 * 0.4 = 0.248 is below a quarter, 0.64 * 0.4 = 0.256 (at t = 0.6 ms) above
+        assert got[1] == pytest.approx(t_quarter, nan_ok=True)
