@@ -43,8 +43,8 @@ def relax(ke_max, damping, log, max_steps=2_000_000, check_every=200, min_steps=
     while steps < max_steps:
         run_checked(check_every)
         steps += check_every
-        stopped += stop_rattlers()
-        ke = scene.kinetic_energy()
+        freed, ke = stop_rattlers()
+        stopped += freed
         if steps % (50 * check_every) == 0:
             log(f"relax: {steps} steps, KE {ke:.3g} J")
             O.dt = 0.3 * scene.critical_time_step()  # contacts stiffen or soften as it settles
@@ -53,14 +53,16 @@ def relax(ke_max, damping, log, max_steps=2_000_000, check_every=200, min_steps=
     raise RuntimeError(f"relaxation did not reach KE <= {ke_max} J in {max_steps} steps (KE {ke:.3g} J)")
 
 
-def stop_rattlers() -> int:
+def stop_rattlers() -> tuple[int, float]:
     """Zero the velocity of every moving granule that no contact touches (its net force is zero:
-    ForceResetter clears it and only contacts add to it); returns how many."""
+    ForceResetter clears it and only contacts add to it); returns how many, and the granules'
+    kinetic energy after (from the same read of their state)."""
     g = scene.granule_arrays()
-    free = np.flatnonzero(~np.any(g.force, axis=1) & np.any(g.vel, axis=1))
-    for i in free:
+    free = ~np.any(g.force, axis=1) & np.any(g.vel, axis=1)
+    for i in np.flatnonzero(free):
         O.bodies[scene.FIRST_GRANULE + int(i)].state.vel = (0, 0, 0)
-    return len(free)
+    vel = np.where(free[:, None], 0.0, g.vel)
+    return int(free.sum()), float(0.5 * np.sum(g.mass * np.sum(vel**2, axis=1)))
 
 
 def contact_report():

@@ -30,15 +30,23 @@ def contact_engines(elastic=False, hertzian_walls=True):
     ]
 
 
-def brake_law(omega=None):
-    """The Law2_ScGeom_BrakePhys_Brake functor of the current scene."""
-    omega = omega or wrapper.Omega()
+def _functor(omega, dispatcher, kind):
+    """The first functor of class `kind` in the `dispatcher` (geom/phys/lawDispatcher) of an
+    InteractionLoop of the scene, or None."""
     for engine in omega.engines:
         if isinstance(engine, wrapper.InteractionLoop):
-            for law in engine.lawDispatcher.functors:
-                if isinstance(law, wrapper.Law2_ScGeom_BrakePhys_Brake):
-                    return law
-    raise LookupError("the scene has no Law2_ScGeom_BrakePhys_Brake in an InteractionLoop")
+            for functor in getattr(engine, dispatcher).functors:
+                if isinstance(functor, kind):
+                    return functor
+    return None
+
+
+def brake_law(omega=None):
+    """The Law2_ScGeom_BrakePhys_Brake functor of the current scene."""
+    law = _functor(omega or wrapper.Omega(), "lawDispatcher", wrapper.Law2_ScGeom_BrakePhys_Brake)
+    if law is None:
+        raise LookupError("the scene has no Law2_ScGeom_BrakePhys_Brake in an InteractionLoop")
+    return law
 
 
 def use_yade_hertz_mindlin(omega=None):
@@ -58,15 +66,6 @@ def use_yade_hertz_mindlin(omega=None):
     omega.interactions.clear()
 
 
-def _brake_ip2(omega):
-    for engine in omega.engines:
-        if isinstance(engine, wrapper.InteractionLoop):
-            for functor in engine.physDispatcher.functors:
-                if isinstance(functor, wrapper.Ip2_BrakeMat_BrakeMat_BrakePhys):
-                    return functor
-    return None
-
-
 def check_materials(omega=None):
     """Raise ValueError naming the attribute if a BrakeMat of the scene was made invalid after its
     construction (young, poisson and density are inherited and checked only here and by the Ip2)."""
@@ -83,6 +82,6 @@ def run_checked(steps, omega=None):
     omega = omega or wrapper.Omega()
     check_materials(omega)
     omega.run(int(steps), True)
-    ip2 = _brake_ip2(omega)
+    ip2 = _functor(omega, "physDispatcher", wrapper.Ip2_BrakeMat_BrakeMat_BrakePhys)
     if ip2 is not None and ip2.error:
         raise ValueError(ip2.error)
