@@ -98,6 +98,7 @@ crosscheck: setup
 # throughput of YADE (Brake, elastic switch, YADE's Hertz-Mindlin; 1 and 2 threads) against LAMMPS
 benchmark: setup
 	@$(PYTHON) -m benchmarks.throughput
+	@$(PYTHON) -m benchmarks.jamming
 
 # speed against accuracy: the runs of campaigns/accuracy.toml, then benchmarks/accuracy.py; then
 # the default campaign at its steps and at the study's, side by side (benchmarks/campaign_cost.py)

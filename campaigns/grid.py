@@ -5,7 +5,8 @@
     python3 -m campaigns.grid slurm NAME       a SLURM job-array script (jammed states first)
     python3 -m campaigns.grid progress NAME    runs done, running, left, and the time left
 
-A campaign is campaigns/NAME.toml: lists P0 (Pa), u_p (m/s), law, seed; the impact options of
+A campaign is campaigns/NAME.toml: lists P0 (Pa), u_p (m/s), law, seed, and optionally jam (the
+jamming methods, default ["hydrostatic"]); the impact options of
 yade_scripts.params.IMPACT_OPTIONS (dt, dt_safety, record_interval in s, ...), each a value or a
 list to sweep; a [channel] table with yade_scripts.packing.Channel's fields. [[grid]] tables make
 the campaign a union of grids, each overriding the keys above it (a sweep of dt beside one of the
@@ -35,7 +36,9 @@ from yade_scripts.provenance import ROOT, WORK, atomic_write_text
 #: The lists a grid sweeps (each must be a list, even of one value).
 SWEPT = ("P0", "law", "seed", "u_p")
 #: Every key a campaign file may hold at its top level or in a [[grid]] table.
-KEYS = set(SWEPT) | set(IMPACT_OPTIONS) | {"channel", "description", "grid"}
+#: Lists a grid may sweep, with their value when absent: the jamming method (packing.JAM_METHODS).
+OPTIONAL_SWEPT = {"jam": [JamParams.method]}
+KEYS = set(SWEPT) | set(OPTIONAL_SWEPT) | set(IMPACT_OPTIONS) | {"channel", "description", "grid"}
 
 
 class CampaignError(ValueError):
@@ -58,7 +61,7 @@ class Run:
     def args(self) -> list[str]:
         """Command-line arguments of yade_scripts/run.py for this run."""
         ch = dataclasses.asdict(self.jam.channel)
-        values = {"P0": self.jam.P0, "law": self.jam.law, **ch,
+        values = {"P0": self.jam.P0, "law": self.jam.law, "jam": self.jam.method, **ch,
                   **{k: getattr(self.impact, k) for k in ("u_p", *IMPACT_OPTIONS)}}
         return [item for k, v in values.items() for item in (f"--{k}", repr(v) if isinstance(v, float) else str(v))]
 
@@ -121,9 +124,9 @@ def _check_keys(path: Path, where: str, table: dict):
     for key, value in table.items():
         if key not in KEYS:
             raise CampaignError(f"{path}: {where}unknown key {key!r} (known: {', '.join(sorted(KEYS - {'grid'}))})")
-        if key in SWEPT and not isinstance(value, list):
+        if key in (*SWEPT, *OPTIONAL_SWEPT) and not isinstance(value, list):
             raise CampaignError(f"{path}: {where}{key!r} must be a list, e.g. {key} = [{value!r}], got {value!r}")
-        if key in SWEPT and not value:
+        if key in (*SWEPT, *OPTIONAL_SWEPT) and not value:
             raise CampaignError(f"{path}: {where}{key!r} is an empty list")
     channel = table.get("channel", {})
     if not isinstance(channel, dict):
@@ -144,9 +147,11 @@ def _expand(grid: dict) -> list[Run]:
     options = [k for k in IMPACT_OPTIONS if k in grid]
     kinds = {f.name: f.type for f in dataclasses.fields(ImpactParams)}
     runs = []
-    for P0, law, seed, u_p, *values in itertools.product(
-            grid["P0"], grid["law"], grid["seed"], grid["u_p"], *(_listed(grid[k]) for k in options)):
-        jam = JamParams(P0=float(P0), law=law, channel=dataclasses.replace(channel, seed=int(seed)))
+    for P0, law, seed, u_p, method, *values in itertools.product(
+            grid["P0"], grid["law"], grid["seed"], grid["u_p"], grid.get("jam", OPTIONAL_SWEPT["jam"]),
+            *(_listed(grid[k]) for k in options)):
+        jam = JamParams(P0=float(P0), law=law, channel=dataclasses.replace(channel, seed=int(seed)),
+                        method=method)
         extra = {k: (bool(v) if kinds[k] in (bool, "bool") else float(v)) for k, v in zip(options, values)}
         runs.append(Run(jam, ImpactParams(u_p=float(u_p), **extra)))
     return runs

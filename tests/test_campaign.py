@@ -22,7 +22,7 @@ def test_default_and_paper_grids():
     assert len(default.runs) == 18 and len(default.states) == 6
     # one jammed state per (P0, law, seed) serves every u_p
     assert {r.state_key for r in paper.runs if r.jam.P0 == 102e3 and r.jam.law == "brake"} == {
-        "P0=102kPa~law=brake~seed=1~N=1375~W=0.4m~L=4m"}
+        "P0=102kPa~law=brake~seed=1~N=1375~W=0.4m~L=4m~jam=hydrostatic"}
 
 
 def test_bad_grid_values_are_refused(tmp_path):
@@ -100,7 +100,7 @@ def test_brake_states_are_jammed_after_the_elastic_state_they_start_from(tmp_pat
     rules = make_rules(load("default"), tmp_path)
     brake = [line for line in rules.splitlines() if line.startswith("$(WORK)/states/P0$(E)50kPa~law$(E)brake")]
     assert len(brake) == 1 and brake[0].endswith("$(WORK)/states/P0$(E)50kPa~law$(E)hertz~seed$(E)1~N$(E)1375"
-                                                   "~W$(E)0.4m~L$(E)4m/manifest.json")
+                                                   "~W$(E)0.4m~L$(E)4m~jam$(E)hydrostatic/manifest.json")
 
 
 def test_batch_table_lists_every_run_with_quoted_strings():

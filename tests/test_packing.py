@@ -54,6 +54,61 @@ def test_gradient_is_the_derivative_of_the_energy():
         assert fd == pytest.approx(g[k], rel=1e-5, abs=1e-6 * np.abs(g).max())
 
 
+def compiled_energy(p, walls, skin=0.002):
+    from yade_scripts import minimiser
+    R = p.radii
+    pairs = minimiser.candidate_pairs(p.xy, R, skin, walls[0], walls[2])
+    k = minimiser.pair_stiffness(pairs, R, BRASS.E_star)
+    grad, wall_force = np.empty_like(p.xy), np.empty(4)
+    U = minimiser.energy(p.xy, R, pairs, k, 4 / 3 * BRASS.E_star * np.sqrt(R), *walls, grad, wall_force)
+    return U, grad, wall_force, pairs
+
+
+def test_compiled_energy_is_numpys_energy():
+    """Two implementations of the same Hertz energy (numpy's, the reference; numba's, the
+    minimiser's) agree on a squeezed fill full of overlaps: energy, gradient, wall forces, pairs."""
+    p = pk.random_fill(small_channel())
+    walls = (p.x_left, p.x_right, p.y_top)
+    e = pk.HertzEnergy(p.radii, BRASS)
+    e.update_pairs(p.xy, 0.002)
+    U_ref, g_ref = e.energy_and_gradient(p.xy.ravel(), walls)
+    U, g, F, pairs = compiled_energy(p, walls)
+    assert U_ref > 0 and U == pytest.approx(U_ref, rel=1e-12)
+    np.testing.assert_allclose(g.ravel(), g_ref, rtol=1e-9, atol=1e-9 * np.abs(g_ref).max())
+    np.testing.assert_allclose(F, e.wall_forces(p.xy, walls), rtol=1e-12)
+    assert {tuple(q) for q in pairs} == {tuple(q) for q in e.pairs}
+
+
+def test_enthalpy_gradient_is_its_derivative_box_included():
+    """dH/dz by finite differences, the two wall coordinates (L, W) included: the chain rule
+    through the box frame is what makes each wall pair carry P0 at the minimum."""
+    from yade_scripts import minimiser
+    p = pk.random_fill(small_channel()).scaled(0.995)
+    R, n, P_box = p.radii, len(p.radii), 100e3
+    L0, W0 = p.length, p.y_top
+    frame = np.array([p.x_right, L0, W0, pk.STRESS_DEPTH])
+    rng = np.random.default_rng(1)
+    z = np.empty(2 * n + 2)
+    z[0::2][:n], z[1::2][:n] = p.x_right - p.xy[:, 0], p.xy[:, 1]
+    z[2 * n:] = L0 * 0.999, W0 * 1.001  # a box away from the frame's reference
+    pairs = minimiser.candidate_pairs(p.xy, R, 0.005, p.x_left, p.y_top)
+    k = minimiser.pair_stiffness(pairs, R, BRASS.E_star)
+    k_wall = 4 / 3 * BRASS.E_star * np.sqrt(R)
+
+    def H(zz):
+        g, xy, F = np.empty(2 * n + 2), np.empty((n, 2)), np.empty(4)
+        return minimiser.enthalpy(zz, xy, R, pairs, k, k_wall, frame, P_box, g, F, np.empty((n, 2))), g
+
+    _, g = H(z)
+    for i in [*rng.choice(2 * n, 6, replace=False), 2 * n, 2 * n + 1]:
+        h = 1e-9
+        zp, zm = z.copy(), z.copy()
+        zp[i] += h
+        zm[i] -= h
+        fd = (H(zp)[0] - H(zm)[0]) / (2 * h)
+        assert fd == pytest.approx(g[i], rel=1e-5, abs=1e-6 * np.abs(g).max()), i
+
+
 @pytest.fixture(scope="module")
 def jammed():
     return pk.jam(pk.random_fill(small_channel()), BRASS, 100e3, log=lambda _: None)
@@ -61,10 +116,12 @@ def jammed():
 
 def test_jam_reaches_the_target_pressure_in_force_balance(jammed):
     packing, report = jammed
-    assert report["P0"] == pytest.approx(100e3, rel=0.005)
-    assert 0.85 < report["sigma_yy"] / report["sigma_xx"] < 1.15
+    assert report["method"] == "hydrostatic"
+    # each wall pair carries P0 on its own (the issue's 0.98-1.02 stress ratio, and better)
+    assert report["sigma_xx"] == pytest.approx(100e3, rel=0.005)
+    assert report["sigma_yy"] == pytest.approx(100e3, rel=0.005)
     # force balance: residual net forces are a tiny fraction of the typical contact force P0 D^2
-    assert report["residual_force"] < 1e-5 * 100e3 * pk.STRESS_DEPTH**2
+    assert report["residual_force"] <= 1e-7 * 100e3 * pk.STRESS_DEPTH**2
     # left and right walls carry the same force, as do bottom and top (Newton's third law overall)
     e = pk.HertzEnergy(packing.radii, BRASS)
     e.update_pairs(packing.xy, 0.002)
@@ -76,12 +133,32 @@ def test_jam_reaches_the_target_pressure_in_force_balance(jammed):
     assert 0.75 < report["area_fraction"] < 0.86
 
 
-def test_jam_only_moves_the_top_and_left_walls(jammed):
+def test_the_same_fill_jams_to_the_same_state_bit_for_bit(jammed):
+    again, _ = pk.jam(pk.random_fill(small_channel()), BRASS, 100e3, log=lambda _: None)
+    assert np.array_equal(again.xy, jammed[0].xy) and again.x_left == jammed[0].x_left
+
+
+def test_jam_only_moves_the_top_and_left_walls_and_compresses(jammed):
     packing, _ = jammed
     ch = small_channel()
-    assert packing.x_right == ch.length and 0 < packing.x_left < 0.05 and ch.width - 0.005 < packing.y_top < ch.width
+    assert packing.x_right == ch.length and packing.xy[:, 1].min() > 0
+    # each wall pair goes where its stress is P0: mostly inward, one of them may give a little
+    assert abs(packing.x_left) < 0.02 and abs(packing.y_top - ch.width) < 0.02
+    assert packing.length * packing.y_top < ch.length * ch.width
 
 
-def test_jam_refuses_a_non_positive_pressure():
+def test_the_isotropic_method_of_earlier_states_still_reaches_P0():
+    packing, report = pk.jam(pk.random_fill(small_channel()), BRASS, 100e3, log=lambda _: None, method="isotropic")
+    assert report["P0"] == pytest.approx(100e3, rel=0.005) and report["method"] == "isotropic"
+    # one strain for both wall pairs: the stress ratio is whatever the packing gives
+    assert report["sigma_yy"] / report["sigma_xx"] != pytest.approx(1.0, abs=0.005)
+    # the left wall moved by the same fraction of the length as the top wall of the width
+    ch = small_channel()
+    assert 1 - packing.length / ch.length == pytest.approx(1 - packing.y_top / ch.width, rel=1e-9)
+
+
+def test_jam_refuses_a_non_positive_pressure_and_an_unknown_method():
     with pytest.raises(ValueError, match="P0"):
         pk.jam(pk.random_fill(small_channel()), BRASS, -5.0)
+    with pytest.raises(ValueError, match="jamming method"):
+        pk.jam(pk.random_fill(small_channel()), BRASS, 1e5, method="fire")

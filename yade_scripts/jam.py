@@ -94,7 +94,7 @@ def build_state(params: JamParams, log=print, elastic_dir: Path | None = None) -
     if elastic_dir is None:
         fill = pk.random_fill(params.channel)
         fill_xy = fill.xy.copy()  # the random fill, before jamming (figure 1)
-        packed, numpy_report = pk.jam(fill, Material.brass260(), params.P0, log=log)
+        packed, numpy_report = pk.jam(fill, Material.brass260(), params.P0, log=log, method=params.method)
         t_min = time.time() - t0
         scene.build(packed, elastic=True)
         steps, ke, stopped = relax(params.ke_max, params.damping, log)

@@ -86,13 +86,14 @@ class Packing:
     def area_fraction(self) -> float:
         return float(np.sum(math.pi * self.radii**2) / (self.length * self.y_top))
 
-    def scaled(self, lam: float) -> "Packing":
-        """Top and left walls moved inward by the factor lam (< 1 compresses), granules carried
-        affinely with them about the fixed bottom-right corner."""
+    def scaled(self, lam_x: float, lam_y: float | None = None) -> "Packing":
+        """Left wall moved by the factor lam_x of the length, top wall by lam_y (default lam_x) of
+        the width (< 1 compresses), granules carried affinely about the fixed bottom-right corner."""
+        lam_y = lam_x if lam_y is None else lam_y
         xy = self.xy.copy()
-        xy[:, 0] = self.x_right - lam * (self.x_right - xy[:, 0])
-        xy[:, 1] *= lam
-        return Packing(xy, self.radii, self.x_right - lam * self.length, self.x_right, lam * self.y_top)
+        xy[:, 0] = self.x_right - lam_x * (self.x_right - xy[:, 0])
+        xy[:, 1] *= lam_y
+        return Packing(xy, self.radii, self.x_right - lam_x * self.length, self.x_right, lam_y * self.y_top)
 
 
 def random_fill(channel: Channel, margin: float = 1.0) -> Packing:
@@ -205,8 +206,9 @@ class HertzEnergy:
 
 
 def minimise(packing: Packing, energy: HertzEnergy, force_tol: float = 1e-6, max_iter: int = 200000):
-    """Move the granules to the nearest minimum of the Hertz energy at fixed walls (in place).
-    Stops when no granule carries a net force above force_tol (N). Returns the largest net force."""
+    """Move the granules to the nearest minimum of the Hertz energy at fixed walls (in place), by
+    scipy's L-BFGS-B on numpy's energy (the isotropic method). Stops when no granule carries a net
+    force above force_tol (N). Returns (largest net force, energy evaluations)."""
     walls = (packing.x_left, packing.x_right, packing.y_top)
     energy.update_pairs(packing.xy, skin=0.2 * packing.radii.min())
     result = optimize.minimize(energy.energy_and_gradient, packing.xy.ravel(), args=(walls,),
@@ -215,7 +217,26 @@ def minimise(packing: Packing, energy: HertzEnergy, force_tol: float = 1e-6, max
                                         "gtol": force_tol, "ftol": 0.0, "maxcor": 30})
     packing.xy = result.x.reshape(-1, 2)
     _, grad = energy.energy_and_gradient(result.x, walls)
-    return float(np.abs(grad).max())
+    return float(np.abs(grad).max()), int(result.nfev)
+
+
+#: Correction pairs the compiled L-BFGS keeps: of 6, 8, 10, 14, 20 and 40 on two fills at 25 and
+#: 350 kPa, 10 took the least CPU time (2.9-3.8 s; each pair costs four passes over the unknowns).
+LBFGS_MEMORY = 10
+
+
+def minimise_compiled(packing: Packing, energy: HertzEnergy, force_tol: float, P_box: float = 0.0,
+                      max_iter: int = 200000):
+    """As minimise, by the compiled L-BFGS of yade_scripts/minimiser.py; with P_box > 0 the left and
+    top walls move too, until each wall pair carries P_box (Pa; the enthalpy's minimum). Returns
+    (largest net force on a granule or a wall, energy evaluations)."""
+    from yade_scripts import minimiser  # numba compiles (or loads its cache) on first use
+    xy = np.ascontiguousarray(packing.xy, dtype=float)
+    L, W, _, evals, residual = minimiser.lbfgs(
+        xy, np.ascontiguousarray(packing.radii, dtype=float), energy.E_star, packing.x_left,
+        packing.x_right, packing.y_top, P_box, STRESS_DEPTH, force_tol, max_iter, LBFGS_MEMORY)
+    packing.xy, packing.x_left, packing.y_top = xy, packing.x_right - L, W
+    return float(residual), int(evals)
 
 
 def stress_from_wall_forces(F, length: float, width: float, depth: float = STRESS_DEPTH):
@@ -233,22 +254,78 @@ def pressure(packing: Packing, energy: HertzEnergy, depth: float = STRESS_DEPTH)
     return stress_from_wall_forces(F, packing.length, packing.y_top, depth)
 
 
-def jam(packing: Packing, material: Material, P0: float, rel_tol: float = 0.005, log=print):
-    """Compress (top and left walls inward, granules carried affinely, then relaxed) until the
-    relaxed packing carries P0 within rel_tol. Returns the jammed Packing and a report dict."""
+#: How a state is jammed (JamParams.method). hydrostatic: the compiled minimiser; after the fill is
+#: relaxed at fixed walls, one minimisation of the enthalpy U + P0 D A with the left and top walls
+#: free, so each wall pair reaches P0 by its own strain and the packing jams under equal stresses.
+#: isotropic: scipy's minimiser; a search of one strain for both wall pairs until the mean stress is
+#: P0, the stress ratio whatever the packing gives (the states made before December 2026; kept for
+#: benchmarks/jamming.py and its comparison of the two).
+JAM_METHODS = ("hydrostatic", "isotropic")
+#: The hydrostatic jam goes through jamming at this pressure (the study's lowest P0), then loads to P0:
+#: the states of one fill share their path through jamming, so their P0-dependence is not mixed with
+#: the protocol's (quenched straight to 350 kPa, a fill jams looser than at 102 kPa: A_f 0.8226 vs 0.8246).
+JAM_THROUGH_P = 25e3  # Pa
+
+
+def jam(packing: Packing, material: Material, P0: float, rel_tol: float = 0.005, log=print,
+        method: str = "hydrostatic"):
+    """Jam packing to P0 (Pa) by method (JAM_METHODS); returns the jammed Packing and a report."""
     if not P0 > 0:
         raise ValueError(f"P0 must be > 0 Pa, got {P0}")
+    if method not in JAM_METHODS:
+        raise ValueError(f"unknown jamming method {method!r}: choose one of {', '.join(JAM_METHODS)}")
     energy = HertzEnergy(packing.radii, material)
     force_tol = 1e-7 * P0 * STRESS_DEPTH**2  # a small fraction of a typical contact force P0 D^2
-    minimise(packing, energy, force_tol)
-    base, P_base = packing, pressure(packing, energy)[0]
+    jammer = jam_hydrostatic if method == "hydrostatic" else jam_isotropic
+    base, work = jammer(packing, energy, P0, force_tol, rel_tol, log)
+    energy.update_pairs(base.xy, 0.2 * base.radii.min())
+    P, sxx, syy = pressure(base, energy)
+    n_pair, n_wall = energy.contact_count(base.xy, (base.x_left, base.x_right, base.y_top))
+    return base, {"method": method, "P0": P, "sigma_xx": sxx, "sigma_yy": syy,
+                  "area_fraction": base.area_fraction, "contacts": n_pair, "wall_contacts": n_wall,
+                  **work, "length": base.length, "width": base.y_top}
+
+
+def jam_hydrostatic(packing, energy, P0, force_tol, rel_tol, log):
+    """The fill relaxed at fixed walls (its overlaps from the squeeze removed), then the enthalpy
+    minimised at JAM_THROUGH_P (or P0 if lower), then at P0. Returns the packing and the work done."""
+    P_through = min(P0, JAM_THROUGH_P)
+    # the fill and the path through jamming at the tolerance of P_through: the same for every P0 above
+    evals = minimise_compiled(packing, energy, force_tol * P_through / P0)[1]
+    jammed = Packing(packing.xy.copy(), packing.radii, packing.x_left, packing.x_right, packing.y_top)
+    minimisations = 1
+    for P in sorted({P_through, P0}):
+        residual, more = minimise_compiled(jammed, energy, force_tol * P / P0, P_box=P)
+        evals += more
+        minimisations += 1
+    P, sxx, syy = pressure(jammed, energy)
+    log(f"jam: A_f {jammed.area_fraction:.6f}  sigma_xx {sxx:.6g} Pa, sigma_yy {syy:.6g} Pa "
+        f"(target {P0:.6g}), residual force {residual:.3g} N")
+    if not (residual <= force_tol and abs(sxx / P0 - 1) <= rel_tol and abs(syy / P0 - 1) <= rel_tol):
+        raise RuntimeError(f"the enthalpy minimisation stopped short of P0 = {P0} Pa (sigma_xx {sxx:.6g}, "
+                           f"sigma_yy {syy:.6g} Pa, residual force {residual:.3g} N)")
+    return jammed, {"residual_force": residual, "minimisations": minimisations, "evaluations": evals}
+
+
+def jam_isotropic(packing, energy, P0, force_tol, rel_tol, log):
+    """Compress (top and left walls inward, granules carried affinely, then relaxed at fixed walls)
+    until the relaxed packing carries P0 within rel_tol. Returns the packing and the work done."""
+    work = {"minimisations": 0, "evaluations": 0}
+
+    def relaxed(p):
+        residual, evals = minimise(p, energy, force_tol)
+        work.update(residual_force=residual, minimisations=work["minimisations"] + 1,
+                    evaluations=work["evaluations"] + evals)
+        return pressure(p, energy)[0]
+
+    base = packing
+    P_base = relaxed(base)
     lam_hi, P_hi = None, None  # a compression of base that overshoots P0
     strain = 0.005  # search step: 0.5% strain goes from A_f ~0.81 to jamming in a few steps
     while P_base > P0 * (1 + rel_tol):  # a dense fill is jammed already: let the walls out first
         lam_hi, P_hi = 1 / 1.005, P_base
         base = base.scaled(1.005)
-        minimise(base, energy, force_tol)
-        P_base = pressure(base, energy)[0]
+        P_base = relaxed(base)
         log(f"jam: A_f {base.area_fraction:.6f}  P {P_base:.5g} Pa (walls let out)")
     for _ in range(400):
         if abs(P_base / P0 - 1) <= rel_tol:
@@ -266,8 +343,7 @@ def jam(packing: Packing, material: Material, P0: float, rel_tol: float = 0.005,
             g_base, g_hi = P_base ** (2 / 3), P_hi ** (2 / 3)
             lam = 1 + (P0 ** (2 / 3) - g_base) * (lam_hi - 1) / (g_hi - g_base)
         trial = base.scaled(lam)
-        minimise(trial, energy, force_tol)
-        P = pressure(trial, energy)[0]
+        P = relaxed(trial)
         log(f"jam: A_f {trial.area_fraction:.6f}  P {P:.5g} Pa (target {P0:.5g})")
         if P > P0 * (1 + rel_tol):
             lam_hi, P_hi = lam, P
@@ -276,9 +352,5 @@ def jam(packing: Packing, material: Material, P0: float, rel_tol: float = 0.005,
             lam_hi = None if lam_hi is None else lam_hi / lam
     else:
         raise RuntimeError(f"jamming did not reach P0 = {P0} Pa within {rel_tol:.1%}")
-    residual = minimise(base, energy, force_tol)
-    P, sxx, syy = pressure(base, energy)
-    n_pair, n_wall = energy.contact_count(base.xy, (base.x_left, base.x_right, base.y_top))
-    return base, {"P0": P, "sigma_xx": sxx, "sigma_yy": syy, "area_fraction": base.area_fraction,
-                  "contacts": n_pair, "wall_contacts": n_wall, "residual_force": residual,
-                  "length": base.length, "width": base.y_top}
+    relaxed(base)
+    return base, work

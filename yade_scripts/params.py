@@ -1,7 +1,7 @@
 """Parameters of a jammed state and of an impact, with their validation and their keys.
 
 Plain Python (no YADE): the campaigns compute the same keys and refuse bad input before any work.
-A key spells the parameters, e.g. `P0=102kPa~law=brake~seed=1~N=1375~W=0.4m~L=4m` for a state and
+A key spells the parameters, e.g. `P0=102kPa~law=brake~seed=1~N=1375~W=0.4m~L=4m~jam=hydrostatic` for a state and
 `...~u_p=70mps~dt=1e-07` for a run; it names the directory, the make target and the summary row.
 """
 
@@ -11,7 +11,7 @@ import json
 import math
 from pathlib import Path
 
-from yade_scripts.packing import Channel
+from yade_scripts.packing import JAM_METHODS, Channel
 from yade_scripts.provenance import RUN_SOURCES, STATE_SOURCES, file_sha256, sources_hash
 
 LAWS = ("hertz", "brake")
@@ -30,18 +30,21 @@ class JamParams:
     ke_max: float = 1e-8  # J, kinetic energy at rest
     damping: float = 0.7  # NewtonIntegrator (non-viscous) damping while relaxing
     P_tol: float = 0.02  # relative tolerance on the elastic state's P0 measured in YADE
+    method: str = JAM_METHODS[0]  # how the elastic packing is jammed (packing.JAM_METHODS)
 
     def __post_init__(self):
         if not (isinstance(self.P0, (int, float)) and math.isfinite(self.P0) and self.P0 > 0):
             raise ValueError(f"P0 must be a positive pressure in Pa, got {self.P0!r}")
         if self.law not in LAWS:
             raise ValueError(f"unknown law {self.law!r}: choose one of {', '.join(LAWS)}")
+        if self.method not in JAM_METHODS:
+            raise ValueError(f"unknown jamming method {self.method!r}: choose one of {', '.join(JAM_METHODS)}")
 
     @property
     def key(self) -> str:
         ch = self.channel
         key = (f"P0={self.P0 / 1e3:g}kPa~law={self.law}~seed={ch.seed}~N={ch.n_granules}"
-               f"~W={ch.width:g}m~L={ch.length:g}m")
+               f"~W={ch.width:g}m~L={ch.length:g}m~jam={self.method}")
         rest = {k: v for k, v in dataclasses.asdict(ch).items()
                 if k not in ("seed", "n_granules", "width", "length")}
         if rest != {k: getattr(DEFAULT_CHANNEL, k) for k in rest}:

@@ -14,7 +14,7 @@ WORK = Path(os.environ.get("SHOCK_WORKDIR", str(ROOT))).resolve()
 
 #: Sources that decide what a jammed state is; a change to any of them invalidates cached states.
 STATE_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brass260.json",
-                 "contact_law/brake.py", "yade_scripts/laws.py", "yade_scripts/packing.py",
+                 "contact_law/brake.py", "yade_scripts/laws.py", "yade_scripts/packing.py", "yade_scripts/minimiser.py",
                  "yade_scripts/scene.py", "yade_scripts/jam.py", "yade_scripts/params.py",
                  "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp")  # the probe's critical step sets the relaxation's
 #: Sources that decide what a run records (a change reruns campaign runs).

@@ -26,7 +26,7 @@ from yade_scripts.params import IMPACT_OPTIONS, ImpactParams, JamParams, run_is_
 from yade_scripts.rules import EXIT_BAD_INPUT, EXIT_CODES, UNUSABLE
 
 # the defaults are those of the parameter classes, so they are written in one place
-DEFAULTS = dict(P0=102e3, u_p=10.0, law=JamParams.law, **dataclasses.asdict(pk.Channel()),
+DEFAULTS = dict(P0=102e3, u_p=10.0, law=JamParams.law, jam=JamParams.method, **dataclasses.asdict(pk.Channel()),
                 **{k: getattr(ImpactParams, k) for k in IMPACT_OPTIONS},
                 states="states", runs="runs", jam_only=False)
 
@@ -59,7 +59,7 @@ def main(argv):
     a = parse(argv)
     try:
         channel = pk.Channel(**{f.name: getattr(a, f.name) for f in dataclasses.fields(pk.Channel)})
-        jam_params = JamParams(P0=a.P0, law=a.law, channel=channel)
+        jam_params = JamParams(P0=a.P0, law=a.law, channel=channel, method=a.jam)
         impact_params = None if a.jam_only else ImpactParams(
             u_p=a.u_p, **{k: getattr(a, k) for k in IMPACT_OPTIONS})
     except ValueError as error:  # before any work
