@@ -10,9 +10,11 @@
 #   make accuracy   time step, adaptive step, recording, rotations, width, length against the study's
 #                   setting (campaigns/accuracy.toml): errors, cost, stability map, the chosen steps;
 #                   then the default campaign at its steps and at the study's (about 35 min in all)
-#   make batch-table / make slurm    the campaign as a yade-batch table / a SLURM job-array script
+#   make batch-table                 the campaign as a yade-batch table
+#   make slurm      SLURM job scripts and a submit script for the campaign (README: On a SLURM cluster)
 # Variables: CAMPAIGN (default: default), JOBS (parallel runs, default: cores), WORK (where states,
-# runs and results go, default: here), YADE_CACHE (where YADE is built, default ~/.cache/brake-shock).
+# runs and results go, default: here), YADE_CACHE (where YADE is built, default ~/.cache/brake-shock);
+# for make slurm: SLURM_PARTITION, SLURM_ACCOUNT, SLURM_TIME, SLURM_MEM.
 
 SHELL        := /bin/bash
 PYTHON       := /usr/bin/python3
@@ -29,6 +31,8 @@ BUILD        := $(TOP)/build
 PREFIX       := $(BUILD)/yade-prefix
 PLUGIN       := $(PREFIX)/$(YADE_LIBDIR)/brake/libBrake.so
 PROBE        := $(PREFIX)/$(YADE_LIBDIR)/brake/libImpactProbe.so
+GEOM         := $(PREFIX)/$(YADE_LIBDIR)/brake/libNormalScGeom.so
+NEWTON       := $(PREFIX)/$(YADE_LIBDIR)/brake/libSphereNewtonIntegrator.so
 DEFAULTS_HPP := $(BUILD)/include/BrakeDefaults.hpp
 PYTEST_ARGS  ?=
 CAMPAIGN     ?= default
@@ -38,7 +42,7 @@ YADE         := $(TOP)/bin/yade
 WORK         ?= $(TOP)
 export SHOCK_WORKDIR := $(abspath $(WORK))
 
-.PHONY: setup deps yade plugin test clean campaign campaign-runs progress batch-table slurm crosscheck benchmark accuracy
+.PHONY: setup deps yade plugin test clean campaign campaign-runs progress batch-table slurm crosscheck benchmark accuracy movie movies
 .DELETE_ON_ERROR:
 
 setup: deps yade plugin bin/yade bin/yade-batch
@@ -68,7 +72,14 @@ $(PLUGIN): contact_law/Brake.cpp contact_law/Brake.hpp $(DEFAULTS_HPP) $(PREFIX)
 $(PROBE): yade_scripts/ImpactProbe.cpp yade_scripts/ImpactProbe.hpp $(PREFIX)/.mirrored setup/build_plugin.sh
 	@setup/build_plugin.sh $(YADE_ROOT)/build $@ yade_scripts/ImpactProbe.cpp $(TOP)/yade_scripts
 
-plugin: $(PLUGIN) $(PROBE)
+# the lean step: the frictionless contact geometry and the integrator the scenes use
+$(GEOM): contact_law/NormalScGeom.cpp contact_law/NormalScGeom.hpp $(PREFIX)/.mirrored setup/build_plugin.sh
+	@setup/build_plugin.sh $(YADE_ROOT)/build $@ contact_law/NormalScGeom.cpp $(TOP)/contact_law
+
+$(NEWTON): yade_scripts/SphereNewtonIntegrator.cpp yade_scripts/SphereNewtonIntegrator.hpp $(PREFIX)/.mirrored setup/build_plugin.sh
+	@setup/build_plugin.sh $(YADE_ROOT)/build $@ yade_scripts/SphereNewtonIntegrator.cpp $(TOP)/yade_scripts
+
+plugin: $(PLUGIN) $(PROBE) $(GEOM) $(NEWTON)
 
 # yade-batch runs its jobs through bin/yade (so they start without servers too; --executable overrides)
 bin/yade bin/yade-batch: setup/launcher.sh.in Makefile
@@ -95,9 +106,11 @@ progress:
 crosscheck: setup
 	@$(PYTHON) -m crosscheck
 
-# throughput of YADE (Brake, elastic switch, YADE's Hertz-Mindlin; 1 and 2 threads) against LAMMPS
+# throughput of YADE (Brake, elastic switch, YADE's Hertz-Mindlin; 1 and 2 threads) against LAMMPS,
+# and how the cost grows with the channel (benchmarks/scaling.py)
 benchmark: setup
 	@$(PYTHON) -m benchmarks.throughput
+	@$(PYTHON) -m benchmarks.scaling
 	@$(PYTHON) -m benchmarks.jamming
 
 # speed against accuracy: the runs of campaigns/accuracy.toml, then benchmarks/accuracy.py; then
@@ -108,11 +121,28 @@ accuracy: setup
 	@$(PYTHON) -m benchmarks.accuracy
 	@$(PYTHON) -m benchmarks.campaign_cost --campaign default --jobs $(JOBS)
 
-batch-table slurm:
+batch-table:
 	@mkdir -p $(SHOCK_WORKDIR)/results/$(CAMPAIGN)
-	@$(PYTHON) -m campaigns.grid $(if $(findstring slurm,$@),slurm,table) $(CAMPAIGN) \
-	    > $(SHOCK_WORKDIR)/results/$(CAMPAIGN)/$(if $(findstring slurm,$@),submit-slurm.sh,batch-table.txt)
-	@echo "wrote $(SHOCK_WORKDIR)/results/$(CAMPAIGN)/$(if $(findstring slurm,$@),submit-slurm.sh,batch-table.txt)"
+	@$(PYTHON) -m campaigns.grid table $(CAMPAIGN) > $(SHOCK_WORKDIR)/results/$(CAMPAIGN)/batch-table.txt
+	@echo "wrote $(SHOCK_WORKDIR)/results/$(CAMPAIGN)/batch-table.txt"
+
+# SLURM job scripts and their submit script in $(WORK)/build/slurm/$(CAMPAIGN)/ (campaigns/slurm.py);
+# SLURM_PARTITION, SLURM_ACCOUNT, SLURM_TIME, SLURM_MEM set their #SBATCH lines (defaults there)
+slurm:
+	@$(PYTHON) -m campaigns.slurm write $(CAMPAIGN) $(if $(SLURM_PARTITION),--partition '$(SLURM_PARTITION)') \
+	    $(if $(SLURM_ACCOUNT),--account '$(SLURM_ACCOUNT)') $(if $(SLURM_TIME),--time '$(SLURM_TIME)') \
+	    $(if $(SLURM_MEM),--mem '$(SLURM_MEM)')
+
+# a movie of one run: make movie RUN=KEY (KEY a directory under $(WORK)/runs) writes its movie.mp4
+# there (postprocess/movie.py; a GIF without ffmpeg)
+movie: deps
+	@test -n '$(RUN)' || { echo "usage: make movie RUN=KEY, KEY a run directory under $(SHOCK_WORKDIR)/runs"; exit 2; }
+	@$(PYTHON) -m postprocess movie '$(SHOCK_WORKDIR)/runs/$(RUN)'
+
+# the report's movies (Brake, P0 = 212 kPa, u_p = 0.8 and 70 m/s) into results/CAMPAIGN/movies/, linked
+# from its report.md (40 s for both on 2 cores, more than make campaign should add: not part of it)
+movies: deps
+	@$(PYTHON) -m postprocess movies $(CAMPAIGN)
 
 test: setup
 	$(PYTHON) -m pytest tests $(PYTEST_ARGS)

@@ -45,7 +45,8 @@ def whole_state(P0: float, seed: int) -> dict:
                         "--P0", repr(P0), "--law", "brake", "--seed", str(seed), "--states", tmp],
                        cwd=ROOT, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         wall = time.perf_counter() - t0
-        elastic = json.loads((Path(tmp) / JamParams(P0, "hertz", channel=pk.Channel(seed=seed)).key / "manifest.json").read_text())["report"]
+        manifest = json.loads((Path(tmp) / JamParams(P0, "hertz", channel=pk.Channel(seed=seed)).key / "manifest.json").read_text())
+        elastic = manifest["report"]
         brake = json.loads((Path(tmp) / JamParams(P0, "brake", channel=pk.Channel(seed=seed)).key / "manifest.json").read_text())["report"]
     return {"P0_target": P0, "seed": seed, "process_wall_time_s": wall,
             "minimisation_s": elastic["minimisation_time_s"],
@@ -54,7 +55,7 @@ def whole_state(P0: float, seed: int) -> dict:
             "brake_relax_steps": brake["brake"]["relax_steps"],
             "P0_elastic": elastic["elastic"]["P0"], "stress_ratio_elastic": elastic["elastic"]["stress_ratio"],
             "P0_brake": brake["brake"]["P0"], "stress_ratio_brake": brake["brake"]["stress_ratio"],
-            "KE_brake_J": brake["brake"]["KE"]}
+            "KE_brake_J": brake["brake"]["KE"], "yade": manifest["versions"]["yade"]}
 
 
 def markdown(table: pd.DataFrame) -> str:
@@ -87,7 +88,8 @@ def main(argv=None):
     out = WORK / "results" / "benchmark"
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "jamming.csv", table.to_csv(index=False))
-    v = versions()
+    v = {**versions(), "yade": states.yade.iloc[0]}  # the version the YADE processes reported
+    states = states.drop(columns="yade")
     text = (f"# Jamming a full channel: the isotropic (old) and hydrostatic (new) methods\n\n"
             f"Seed {a.seed}, 1,375 granules, one core, in one run (yade {v['yade']}, git {v['git']}). "
             f"Force tolerance 1e-7 P0 D^2 for both; the compiled minimiser's compilation or cache load "

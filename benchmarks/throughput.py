@@ -1,15 +1,21 @@
 """Throughput on the same jammed full channel (P0 = 102 kPa): YADE with the Brake law, its elastic
 switch and YADE's own Hertz-Mindlin, with 1 and 2 threads, against LAMMPS Hertz on one core, all
-measured in this run. Prints a table (steps/s, granule-steps/s, ratio to LAMMPS, where YADE's time
-goes by engine), the cost of the impact probe's stability watch (every step against every 10th),
-the cost of a record against a step (before and after the probe counted contacts), and, where
-`perf` works, where the Brake step goes by function group. Writes results/benchmark/throughput.{csv,md}.
+measured in this run. LAMMPS runs three inputs of the same physics: the cross-check's (every wall
+a region), the fixed walls as planes, and the fastest found (the baseline; their kinetic energies
+are compared step by step). YADE runs the scenes' lean step and, beside it, YADE's own geometry and
+integrator (the step before issue 13), two other Verlet distances of the collider, and the impact
+probe's stability watch. Prints a table (steps/s of wall and of CPU time, granule-steps/s, ratios
+to the LAMMPS baseline, interactions visited per step against real contacts, where YADE's time
+goes by engine), the cost of a record against a step, and, where `perf` works, where the Brake
+step goes by function group, lean and standard. Writes results/benchmark/throughput.{csv,md}.
 
-    python3 -m benchmarks.throughput [--steps 5000]
+    python3 -m benchmarks.throughput [--steps 5000] [--repeats 3]
 """
 
 import argparse
 import json
+import re
+import resource
 import subprocess
 import tempfile
 import time
@@ -26,6 +32,18 @@ from yade_scripts.provenance import ROOT, WORK, atomic_write_text
 YADE = ROOT / "bin" / "yade"
 STABILITY_PERIOD = 10  # that of the impact runs, yade_scripts/impact.py (which needs YADE to import)
 
+#: LAMMPS inputs of the same physics (crosscheck/lammps_run.input_script options). The last is the
+#: fastest found and the baseline: planes for the fixed walls, the neighbour list checked every 10
+#: steps (no dangerous build: checked), no spin integration and no enforce2d (frictionless contacts
+#: in z = 0 give no torque and no z force), no per-contact output of the piston.
+LAMMPS_INPUTS = {
+    "region": ("walls as regions (cross-check input)", {}),
+    "plane": ("fixed walls as planes", dict(fixed_walls="plane")),
+    "fast": ("fastest: planes, neighbour check every 10 steps, nve, no enforce2d (baseline)",
+             dict(fixed_walls="plane", neigh_every=10, rotations=False, enforce_2d=False, piston_force=False)),
+}
+BASELINE = "fast"
+
 
 def state(law: str) -> Path:
     jam = JamParams(P0=102e3, law=law)
@@ -35,31 +53,33 @@ def state(law: str) -> Path:
     return directory
 
 
-def yade(state_dir, law, threads, steps, probe_period=None, prefix=()):
+def yade(state_dir, law, threads, steps, options=(), prefix=()):
+    """One run of benchmarks/yade_steps.py: its JSON (rates, engine seconds, interactions)."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out.json"
-        extra = [] if probe_period is None else [str(probe_period)]
         subprocess.run([*prefix, str(YADE), "-n", f"-j{threads}", "-x", "benchmarks/yade_steps.py", str(state_dir),
-                        law, str(steps), str(out), *extra], cwd=ROOT, check=True, stdout=subprocess.DEVNULL,
+                        law, str(steps), str(out), *options], cwd=ROOT, check=True, stdout=subprocess.DEVNULL,
                        stderr=subprocess.DEVNULL)
         return json.loads(out.read_text())
 
 
 #: Function groups of a YADE step, by the symbols perf reports (first match wins).
-GROUPS = (("geometry (Ig2, ScGeom)", ("Ig2_", "ScGeom::")), ("contact law (Law2)", ("Law2_",)),
+GROUPS = (("geometry (Ig2, ScGeom)", ("Ig2_", "ScGeom::")), ("contact law (Law2)", ("Law2_", "BrakePhys::")),
           ("contact physics (Ip2)", ("Ip2_",)), ("impact probe", ("ImpactProbe",)),
           ("integrator (Newton)", ("NewtonIntegrator",)), ("collider", ("Collider", "Bo1_", "Aabb")),
           ("interaction loop, forces, dispatch", ("InteractionLoop", "Dispatcher", "ForceContainer", "Interaction",
-                                                  "sp_counted", "Body::byId", "omp_")),
+                                                  "sp_counted", "Body::byId", "BodyContainer", "omp_")),
+          ("maths library (pow, cosh: the Brake law)", ("pow", "cosh", "exp", "__ieee754")),
           ("python, loader, kernel (start-up)", ("_Py", "Py", "_dl_", "do_lookup", "[k]", "python")))
+STARTUP = GROUPS[-1][0]
 
 
-def profile(state_dir, steps):
+def profile(state_dir, steps, options=()):
     """Shares of the Brake step by function group, from perf's samples; None if perf fails here."""
     with tempfile.TemporaryDirectory() as tmp:
         data = Path(tmp) / "perf.data"
         try:
-            yade(state_dir, "brake", 1, steps, STABILITY_PERIOD,
+            yade(state_dir, "brake", 1, steps, ("--probe", str(STABILITY_PERIOD), *options),
                  prefix=("perf", "record", "-F", "999", "-q", "-o", str(data), "--"))
             text = subprocess.run(["perf", "report", "-i", str(data), "--stdio", "--no-children", "--sort", "dso,sym"],
                                   capture_output=True, text=True, check=True).stdout
@@ -84,59 +104,135 @@ def record_cost(state_dir):
         return json.loads(out.read_text())
 
 
-def lammps(state_dir, steps, fixed_walls, keep_energies=False):
-    """Wall time of `steps` LAMMPS steps of the benchmark's impact; with keep_energies, also the
-    kinetic energy of every step (the cross-check input's output, forces.txt)."""
+def lammps_script(network, steps, options, energies=False):
+    """The benchmark's impact (u_p = 10 m/s, dt = 1e-7 s) as a LAMMPS input; energies: the kinetic
+    energy of every step, to 17 digits, in forces.txt (else no output at all)."""
+    return input_script(network, Material.brass260(), 10.0, 1e-7, steps, record_every=steps,
+                        skin=0.2 * network["radius"].min(), frames=False, energy_file=energies, precise=True,
+                        **options)
+
+
+def lammps(state_dir, steps, options):
+    """(wall, CPU) seconds of `steps` LAMMPS steps of the benchmark's impact, start-up included."""
     network = dict(np.load(state_dir / "network.npz"))
     with tempfile.TemporaryDirectory() as tmp:
         write_data(network, Path(tmp) / "data.lmp")
-        script = input_script(network, Material.brass260(), 10.0, 1e-7, steps, record_every=10 * steps,
-                              skin=0.2 * network["radius"].min(), fixed_walls=fixed_walls)
-        if not keep_energies:
-            script = script.replace("fix out all ave/time 1 1 1 c_fp c_ke file forces.txt\n", "")
-        (Path(tmp) / "in.bench").write_text(script)
-        t0 = time.perf_counter()
+        (Path(tmp) / "in.bench").write_text(lammps_script(network, steps, options))
+        before, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
         subprocess.run([LMP, "-in", "in.bench", "-log", "none", "-screen", "none"], cwd=tmp, check=True)
-        wall = time.perf_counter() - t0
-        return (wall, np.loadtxt(Path(tmp) / "forces.txt")[:, 2]) if keep_energies else wall
+        wall, after = time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN)
+        return wall, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
 
 
-def lammps_rate(state_dir, steps, fixed_walls):
-    """LAMMPS steps/s without its start-up: the difference of two run lengths."""
-    t_short, t_long = lammps(state_dir, 100, fixed_walls), lammps(state_dir, 100 + steps, fixed_walls)
-    return steps / (t_long - t_short)
+def lammps_rates(state_dir, steps, options):
+    """LAMMPS (steps/s of wall, of CPU time) without its start-up: the difference of two run lengths."""
+    short, long_ = lammps(state_dir, 100, options), lammps(state_dir, 100 + steps, options)
+    return steps / (long_[0] - short[0]), steps / (long_[1] - short[1])
 
 
-#: LAMMPS inputs of the same physics: the cross-check's (every wall a region) and the fixed walls as planes.
-LAMMPS_INPUTS = {"region": "walls as regions (cross-check input)", "plane": "fixed walls as planes"}
+def lammps_energies(state_dir, steps, options):
+    """Kinetic energy of every step (17 digits) and the run's count of dangerous neighbour builds."""
+    network = dict(np.load(state_dir / "network.npz"))
+    with tempfile.TemporaryDirectory() as tmp:
+        write_data(network, Path(tmp) / "data.lmp")
+        (Path(tmp) / "in.check").write_text(lammps_script(network, steps, options, energies=True))
+        subprocess.run([LMP, "-in", "in.check", "-log", "log.txt", "-screen", "none"], cwd=tmp, check=True)
+        dangerous = re.search(r"Dangerous builds = (\d+)", (Path(tmp) / "log.txt").read_text())
+        return np.loadtxt(Path(tmp) / "forces.txt")[:, -1], int(dangerous.group(1)) if dangerous else None
 
 
 def lammps_energies_agree(state_dir, steps):
-    """Largest relative difference of the kinetic energy, step by step, between the two LAMMPS
-    inputs: they must integrate the same physics for one to stand in for the other."""
-    (_, ke_region), (_, ke_plane) = (lammps(state_dir, steps, w, keep_energies=True) for w in LAMMPS_INPUTS)
-    late = ke_region > 1e-3 * ke_region.max()
-    return float(np.max(np.abs(ke_plane[late] / ke_region[late] - 1)))
+    """Per LAMMPS input: the largest relative difference of its kinetic energy from the cross-check
+    input's, step by step (they must integrate the same physics for one to stand in for another),
+    and its dangerous builds."""
+    runs = {name: lammps_energies(state_dir, steps, options) for name, (_, options) in LAMMPS_INPUTS.items()}
+    reference = runs["region"][0]
+    late = reference > 1e-3 * reference.max()
+    return {name: (float(np.max(np.abs(ke[late] / reference[late] - 1))), dangerous)
+            for name, (ke, dangerous) in runs.items()}
 
 
 def measurements(hertz_state, brake_state, steps):
-    """(row without the rate, function returning (steps/s, engine seconds)) for every configuration."""
-    out = [({"engine": "LAMMPS", "law": f"hertz, {name}", "threads": 1},
-            lambda walls=walls: (lammps_rate(hertz_state, steps, walls), {})) for walls, name in LAMMPS_INPUTS.items()]
+    """(row without the rates, function returning the run's measurements) for every configuration."""
+    out = []
+    for name, (label, options) in LAMMPS_INPUTS.items():
+        def of_lammps(options=options):
+            wall, cpu = lammps_rates(hertz_state, steps, options)
+            return {"steps_per_s": wall, "steps_per_cpu_s": cpu, "engine_s": {}}
+        out.append(({"engine": "LAMMPS", "law": f"hertz, {label}", "threads": 1, "input": name}, of_lammps))
 
-    def of_yade(st, law, threads, period=None):
-        def measure():
-            r = yade(st, law, threads, steps, period)
-            return r["steps_per_s"], r["engine_s"]
-        return measure
-    for threads in (1, 2):
-        for law, st in (("brake", brake_state), ("elastic", hertz_state), ("mindlin", hertz_state)):
-            out.append(({"engine": "YADE", "law": law, "threads": threads}, of_yade(st, law, threads)))
-    # the stability watch of the impact probe: every step against every STABILITY_PERIOD steps
-    for period in (None, 1, STABILITY_PERIOD):
-        law = "brake" + ("" if period is None else f" + probe, watch every {period}")
-        out.append(({"engine": "YADE", "law": law, "threads": 1}, of_yade(brake_state, "brake", 1, period)))
+    def of_yade(st, law, threads, options=()):
+        return lambda: yade(st, law, threads, steps, options)
+    one = [("brake", brake_state, ()), ("brake, YADE's own step (Ig2_*_ScGeom, NewtonIntegrator)", brake_state,
+                                        ("--standard-step",)),
+           ("elastic", hertz_state, ()), ("mindlin", hertz_state, ()),
+           ("brake, verletDist 0.25 R_min", brake_state, ("--verlet", "0.25")),
+           ("brake, verletDist 1 R_min", brake_state, ("--verlet", "1.0")),
+           # the stability watch of the impact probe: every step against every STABILITY_PERIOD steps
+           ("brake + probe, watch every 1", brake_state, ("--probe", "1")),
+           (f"brake + probe, watch every {STABILITY_PERIOD}", brake_state, ("--probe", str(STABILITY_PERIOD)))]
+    for label, st, options in one:
+        law = label.split(",")[0].split(" ")[0]
+        out.append(({"engine": "YADE", "law": label, "threads": 1}, of_yade(st, law, 1, options)))
+    for law, st in (("brake", brake_state), ("elastic", hertz_state), ("mindlin", hertz_state)):
+        out.append(({"engine": "YADE", "law": law, "threads": 2}, of_yade(st, law, 2)))
     return out
+
+
+def table_rows(configs, results):
+    """One row per configuration: its fastest round (by wall time), the spread of its rounds, the
+    fastest by CPU time, and its engines' shares and interaction counts from the fastest round."""
+    rows = []
+    for (row, _), mine in zip(configs, results):
+        fastest = max(mine, key=lambda m: m["steps_per_s"])
+        slowest = min(m["steps_per_s"] for m in mine)
+        # one column for the integrator, lean (SphereNewtonIntegrator, a NewtonIntegrator) or YADE's
+        engine_s = {k.replace("SphereNewtonIntegrator", "NewtonIntegrator"): v for k, v in fastest["engine_s"].items()}
+        total = sum(engine_s.values())
+        rows.append({**row, "steps_per_s": fastest["steps_per_s"],
+                     "steps_per_cpu_s": max(m["steps_per_cpu_s"] for m in mine),
+                     "spread": (fastest["steps_per_s"] - slowest) / fastest["steps_per_s"],
+                     "visited": fastest.get("visited"), "contacts": fastest.get("contacts"),
+                     **{f"share_{k}": v / total for k, v in engine_s.items()}})
+    return pd.DataFrame(rows)
+
+
+def markdown(table, a, agree, rec, profiles):
+    base = table[table["input"] == BASELINE].iloc[0]
+    shares = [c for c in table.columns if c.startswith("share_")]
+    lines = [f"Throughput, full channel (1375 granules), P0 = 102 kPa, u_p = 10 m/s, dt = 1e-7 s, {a.steps} steps",
+             f"(each the fastest of {a.repeats} interleaved rounds; spread: (fastest - slowest) / fastest of wall time)",
+             f"(/ LAMMPS: against LAMMPS's fastest input, {base.steps_per_s:.0f} steps/s of wall time and "
+             f"{base.steps_per_cpu_s:.0f} of CPU time; CPU time is less disturbed by the machine's other jobs, "
+             f"and means nothing for 2 threads; NewtonIntegrator: the lean step's SphereNewtonIntegrator but "
+             f"in YADE's own step)", "",
+             "LAMMPS inputs against the cross-check's, kinetic energy step by step over "
+             f"{a.steps} steps (17 digits):", "", "| input | largest relative KE difference | dangerous builds |",
+             "|---|---|---|"]
+    lines += [f"| {LAMMPS_INPUTS[name][0]} | {diff:.1e} | {dangerous} |" for name, (diff, dangerous) in agree.items()]
+    lines += ["", "| engine | law | threads | steps/s | spread | steps/s of CPU | granule-steps/s | / LAMMPS | "
+              "/ LAMMPS, CPU | visited / contacts | " + " | ".join(s[6:] for s in shares) + " |",
+              "|" + "---|" * (10 + len(shares))]
+    for _, r in table.iterrows():
+        visits = "" if pd.isna(r.visited) else f"{r.visited:.0f} / {r.contacts:.0f}"
+        cpu_ratio = f"{r.cpu_ratio_to_lammps:.2f}" if r.threads == 1 else ""
+        lines.append(f"| {r.engine} | {r.law} | {r.threads} | {r.steps_per_s:.0f} | {r.spread:.0%} | "
+                     f"{r.steps_per_cpu_s:.0f} | {r.granule_steps_per_s:.3g} | {r.ratio_to_lammps:.2f} | {cpu_ratio} | "
+                     f"{visits} | " + " | ".join("" if pd.isna(r[s]) else f"{r[s]:.0%}" for s in shares) + " |")
+    lines += ["", f"One record ({rec['contacts']} contacts): {rec['record_s'] * 1e3:.2f} ms = "
+              f"{rec['record_s'] / rec['step_s']:.1f} steps; reading every contact's arrays and counting in numpy "
+              f"instead: {rec['record_numpy_contacts_s'] * 1e3:.2f} ms = {rec['record_numpy_contacts_s'] / rec['step_s']:.1f} "
+              f"steps (a step: {rec['step_s'] * 1e3:.3f} ms, with the probe)."]
+    if all(profiles.values()):
+        lean, standard = profiles["lean"], profiles["standard"]
+        step_total = {k: 1 - p[STARTUP] for k, p in profiles.items()}
+        lines += ["", f"Where a Brake step goes (perf samples of {4 * a.steps} steps, 1 thread, with the probe; "
+                  "'of the step': start-up excluded):", "",
+                  "| function group | lean step | of the step | YADE's own step | of the step |", "|---|---|---|---|---|"]
+        lines += [f"| {g} | {lean[g]:.0%} | {'' if g == STARTUP else format(lean[g] / step_total['lean'], '.0%')} | "
+                  f"{standard[g]:.0%} | {'' if g == STARTUP else format(standard[g] / step_total['standard'], '.0%')} |"
+                  for g in lean]
+    return "\n".join(lines) + "\n"
 
 
 def main(argv=None):
@@ -148,50 +244,24 @@ def main(argv=None):
     a = p.parse_args(argv)
     hertz_state, brake_state = state("hertz"), state("brake")
     configs = measurements(hertz_state, brake_state, a.steps)
-    results = [[] for _ in configs]  # per configuration, (steps/s, engine seconds) of every round
+    results = [[] for _ in configs]  # per configuration, the measurements of every round
     for round_ in range(a.repeats):
         print(f"throughput: round {round_ + 1} of {a.repeats}", flush=True)
         for (_, measure), mine in zip(configs, results):
             mine.append(measure())
-    rows = []
-    for (row, _), mine in zip(configs, results):
-        fastest, engine_s = max(mine, key=lambda m: m[0])
-        slowest = min(rate for rate, _ in mine)
-        total = sum(engine_s.values())
-        rows.append({**row, "steps_per_s": fastest, "spread": (fastest - slowest) / fastest,
-                     **{f"share_{k}": v / total for k, v in engine_s.items()}})
-    # the baseline is LAMMPS at its fastest input of the same physics (checked below)
-    lmp_rate = max(r["steps_per_s"] for r in rows if r["engine"] == "LAMMPS")
-    ke_difference = lammps_energies_agree(hertz_state, a.steps)
-    granules = 1375
-    table = pd.DataFrame(rows)
-    table["granule_steps_per_s"] = table.steps_per_s * granules
-    table["ratio_to_lammps"] = table.steps_per_s / lmp_rate
+    table = table_rows(configs, results)
+    base = table[table["input"] == BASELINE].iloc[0]
+    table["granule_steps_per_s"] = table.steps_per_s * 1375
+    table["ratio_to_lammps"] = table.steps_per_s / base.steps_per_s
+    table["cpu_ratio_to_lammps"] = table.steps_per_cpu_s / base.steps_per_cpu_s
+    agree = lammps_energies_agree(hertz_state, a.steps)
+    rec = record_cost(brake_state)
+    profiles = {"lean": profile(brake_state, 4 * a.steps), "standard": profile(brake_state, 4 * a.steps,
+                                                                               ("--standard-step",))}
     out = WORK / "results" / "benchmark"
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "throughput.csv", table.to_csv(index=False))
-    shares = [c for c in table.columns if c.startswith("share_")]
-    lines = [f"Throughput, full channel (1375 granules), P0 = 102 kPa, u_p = 10 m/s, dt = 1e-7 s, {a.steps} steps",
-             f"(each the fastest of {a.repeats} interleaved rounds; spread: (fastest - slowest) / fastest)",
-             f"(/ LAMMPS: against the fastest LAMMPS input, {lmp_rate:.0f} steps/s; its kinetic energy, step by step "
-             f"over {a.steps} steps, differs from the cross-check input's by at most {ke_difference:.1e} of itself)",
-             "", "| engine | law | threads | steps/s | spread | granule-steps/s | / LAMMPS | " +
-             " | ".join(s[6:] for s in shares) + " |", "|" + "---|" * (7 + len(shares))]
-    for _, r in table.iterrows():
-        lines.append(f"| {r.engine} | {r.law} | {r.threads} | {r.steps_per_s:.0f} | {r.spread:.0%} | "
-                     f"{r.granule_steps_per_s:.3g} | "
-                     f"{r.ratio_to_lammps:.2f} | " + " | ".join("" if pd.isna(r[s]) else f"{r[s]:.0%}" for s in shares) + " |")
-    rec = record_cost(brake_state)
-    lines += ["", f"One record ({rec['contacts']} contacts): {rec['record_s'] * 1e3:.2f} ms = "
-              f"{rec['record_s'] / rec['step_s']:.1f} steps; reading every contact's arrays and counting in numpy "
-              f"instead: {rec['record_numpy_contacts_s'] * 1e3:.2f} ms = {rec['record_numpy_contacts_s'] / rec['step_s']:.1f} "
-              f"steps (a step: {rec['step_s'] * 1e3:.3f} ms, with the probe)."]
-    shares = profile(brake_state, a.steps)
-    if shares:
-        lines += ["", "Where a Brake step goes (perf samples, 1 thread, start-up included):", "",
-                  "| function group | share |", "|---|---|"]
-        lines += [f"| {g} | {v:.0%} |" for g, v in shares.items()]
-    text = "\n".join(lines) + "\n"
+    text = markdown(table, a, agree, rec, profiles)
     atomic_write_text(out / "throughput.md", text)
     print(text)
 

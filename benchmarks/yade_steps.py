@@ -1,11 +1,17 @@
 """Time YADE steps of an impact from a cached state, without recording. Runs inside YADE.
 
-    bin/yade -n -jT -x benchmarks/yade_steps.py STATE_DIR LAW STEPS OUT.json [PROBE_PERIOD]
+    bin/yade -n -jT -x benchmarks/yade_steps.py STATE_DIR LAW STEPS OUT.json [--probe PERIOD]
+        [--standard-step] [--verlet FACTOR]
 LAW: brake (the plugin), elastic (its Hertz switch), mindlin (YADE's own Hertz-Mindlin, no friction).
-PROBE_PERIOD: add the impact run's ImpactProbe, checking the critical step every PROBE_PERIOD steps
-(0: the probe sums the piston work only); omitted: no probe.
+--probe: add the impact run's ImpactProbe, checking the critical step every PERIOD steps (0: the
+probe sums the piston work only). --standard-step: YADE's own geometry functors and integrator
+(Ig2_*_ScGeom, NewtonIntegrator) instead of the scenes' lean ones, the step before issue 13.
+--verlet: the collider's Verlet distance as this fraction of the smallest radius (YADE's default 0.5).
+Writes steps/s of wall and of CPU time, the engines' seconds, and how many interactions the
+interaction loop visits per step (real contacts and the collider's potential ones).
 """
 
+import argparse
 import json
 import sys
 import time
@@ -14,21 +20,48 @@ from yade import wrapper
 
 from yade_scripts import scene
 from yade_scripts.jam import load_state
-from yade_scripts.laws import brake_law, use_yade_hertz_mindlin
+from yade_scripts.laws import brake_law, geometry_functors, use_yade_hertz_mindlin
 
 O = wrapper.Omega()
 
 
-def main(state_dir, law, steps, out, probe_period=None):
-    load_state(state_dir)
-    if law == "mindlin":
+def use_standard_step():
+    """YADE's own Ig2 functors and NewtonIntegrator, same settings, before the first step."""
+    loop = next(e for e in O.engines if isinstance(e, wrapper.InteractionLoop))
+    hertzian = [f.hertzian for f in loop.geomDispatcher.functors if hasattr(f, "hertzian")]
+    loop.geomDispatcher.functors = geometry_functors(hertzian_walls=hertzian[0], shear=True)
+    O.engines = [wrapper.NewtonIntegrator(damping=e.damping, gravity=e.gravity, label="newton")
+                 if isinstance(e, wrapper.NewtonIntegrator) else e for e in O.engines]
+    collider().newton = scene.newton()  # the collider keeps the integrator it found first
+
+
+def collider():
+    return next(e for e in O.engines if isinstance(e, wrapper.InsertionSortCollider))
+
+
+def main(argv):
+    p = argparse.ArgumentParser(prog="benchmarks/yade_steps.py")
+    p.add_argument("state_dir")
+    p.add_argument("law", choices=("brake", "elastic", "mindlin"))
+    p.add_argument("steps", type=int)
+    p.add_argument("out")
+    p.add_argument("--probe", type=int, default=None)
+    p.add_argument("--standard-step", action="store_true")
+    p.add_argument("--verlet", type=float, default=None)
+    a = p.parse_args(argv)
+    load_state(a.state_dir)
+    if a.standard_step:
+        use_standard_step()
+    if a.law == "mindlin":
         use_yade_hertz_mindlin()
     else:
-        brake_law().elastic = (law == "elastic")
+        brake_law().elastic = (a.law == "elastic")
+    if a.verlet is not None:
+        collider().verletDist = -a.verlet  # negative: a fraction of the smallest radius
     scene.newton().damping = 0.0
-    if probe_period is not None:
+    if a.probe is not None:
         engines = list(O.engines)
-        engines.insert(engines.index(scene.newton()), wrapper.ImpactProbe(ids=[scene.LEFT], stabilityPeriod=probe_period))
+        engines.insert(engines.index(scene.newton()), wrapper.ImpactProbe(ids=[scene.LEFT], stabilityPeriod=a.probe))
         O.engines = engines
     O.dt = 1e-7
     O.bodies[scene.LEFT].state.vel = (10.0, 0, 0)
@@ -36,15 +69,18 @@ def main(state_dir, law, steps, out, probe_period=None):
     O.timingEnabled = True
     for e in O.engines:
         e.execTime, e.execCount = 0, 0
-    t0 = time.perf_counter()
-    O.run(steps, True)
-    wall = time.perf_counter() - t0
+    collider_runs = collider().numAction
+    t0, cpu0 = time.perf_counter(), time.process_time()
+    O.run(a.steps, True)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     engines = {type(e).__name__: e.execTime * 1e-9 for e in O.engines}
-    with open(out, "w") as f:
-        json.dump({"law": law, "steps": steps, "wall_s": wall, "steps_per_s": steps / wall,
-                   "granules": len(O.bodies) - scene.FIRST_GRANULE, "contacts": len(O.interactions),
+    with open(a.out, "w") as f:
+        json.dump({"law": a.law, "steps": a.steps, "wall_s": wall, "cpu_s": cpu, "steps_per_s": a.steps / wall,
+                   "steps_per_cpu_s": a.steps / cpu, "granules": len(O.bodies) - scene.FIRST_GRANULE,
+                   "visited": len(O.interactions), "contacts": O.interactions.countReal(),
+                   "verlet_dist": collider().verletDist, "collider_runs": collider().numAction - collider_runs,
                    "engine_s": engines}, f)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4], int(sys.argv[5]) if len(sys.argv) > 5 else None)
+    main(sys.argv[1:])

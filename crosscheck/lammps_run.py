@@ -45,10 +45,23 @@ def write_data(network: dict, path: Path, margin: float = 0.1):
     path.write_text("\n".join(lines) + "\n")
 
 
-def input_script(network, material: Material, u_p, dt, steps, record_every, skin, fixed_walls="region"):
-    """The impact in LAMMPS. fixed_walls: "region" (every wall a wall/gran/region, the cross-check's
-    input) or "plane" (the three fixed walls as wall/gran xplane/yplane planes, which LAMMPS
-    evaluates faster; the piston, which moves, stays a region)."""
+def input_script(network, material: Material, u_p, dt, steps, record_every, skin, fixed_walls="region",
+                 neigh_every=1, rotations=True, enforce_2d=True, piston_force=True, energy_file=True, frames=True,
+                 precise=False):
+    """The impact in LAMMPS. The defaults give the cross-check's input; the other options give the
+    same physics faster (the benchmark's baseline, benchmarks/throughput.py):
+    fixed_walls: "region" (every wall a wall/gran/region) or "plane" (the three fixed walls as
+    wall/gran xplane/yplane planes, which LAMMPS evaluates faster; the piston, which moves, stays a
+    region; the yplane pair gives an atom the force of the nearer wall only, the same physics while
+    no granule touches both, as in a channel at least two big diameters wide). neigh_every: steps between the checks whether the neighbour list needs rebuilding (it is
+    rebuilt when an atom has moved half the skin, so a check every few steps is exact while no atom
+    moves that far between checks: LAMMPS counts "dangerous builds" otherwise). rotations: integrate
+    the spin (nve/sphere) or not (nve; frictionless contacts exert no torque, so it stays zero).
+    enforce_2d: fix enforce2d (z forces and velocities zeroed; here they are zero anyway: every
+    centre lies in z = 0). Outputs: piston_force (the piston's per-contact forces, LAMMPS's
+    `contacts` keyword, and their sum); energy_file: the piston force and the kinetic energy every
+    step in forces.txt (step, piston force, KE; without piston_force: step, KE), with 17 digits if
+    precise (LAMMPS's default prints 6); frames: the granules every record_every steps in dump.txt."""
     if fixed_walls not in ("region", "plane"):
         raise ValueError(f"fixed_walls must be 'region' or 'plane', got {fixed_walls!r}")
     x_l, x_r, y_b, y_t = (float(v) for v in network["faces"])
@@ -61,24 +74,31 @@ def input_script(network, material: Material, u_p, dt, steps, record_every, skin
         "units si", "dimension 2", "boundary f f p", "atom_style sphere", "atom_modify map array",
         "comm_modify vel yes", "read_data data.lmp",
         "pair_style granular", f"pair_coeff * * hertz/material {E!r} 0.0 {nu!r} {law}",
-        f"neighbor {skin!r} bin", "neigh_modify delay 0 every 1 check yes", f"timestep {dt!r}",
+        f"neighbor {skin!r} bin", f"neigh_modify delay 0 every {int(neigh_every)} check yes", f"timestep {dt!r}",
         f"variable px equal {u_p!r}*time"]
     granular = f"granular hertz/material {Ew!r} 0.0 {nu!r} {law}"
     for name, spec in walls.items():
         if fixed_walls == "plane" and name != "piston":
             continue
         text.append(f"region {name} {spec}")
-        text.append(f"fix w_{name} all wall/gran/region {granular} region {name}" + (" contacts" if name == "piston" else ""))
+        text.append(f"fix w_{name} all wall/gran/region {granular} region {name}"
+                    + (" contacts" if name == "piston" and piston_force else ""))
     if fixed_walls == "plane":
         text += [f"fix w_right all wall/gran {granular} xplane NULL {x_r!r}",
                  f"fix w_sides all wall/gran {granular} yplane {y_b!r} {y_t!r}"]
-    text += [
-        "fix integrate all nve/sphere", "fix plane all enforce2d",
-        "compute fp all reduce sum f_w_piston[2]", "compute ke all ke",
-        "fix out all ave/time 1 1 1 c_fp c_ke file forces.txt",
-        f"dump frames all custom {record_every} dump.txt id x y vx vy",
-        "dump_modify frames sort id format float %.17g",
-        "thermo 10000", f"run {steps}"]
+    text.append("fix integrate all nve/sphere" if rotations else "fix integrate all nve")
+    if enforce_2d:
+        text.append("fix plane all enforce2d")
+    if piston_force:
+        text.append("compute fp all reduce sum f_w_piston[2]")
+    text.append("compute ke all ke")
+    if energy_file:
+        text.append(f"fix out all ave/time 1 1 1 {'c_fp ' if piston_force else ''}c_ke file forces.txt"
+                    + (' format " %.17g"' if precise else ""))
+    if frames:
+        text += [f"dump frames all custom {record_every} dump.txt id x y vx vy",
+                 "dump_modify frames sort id format float %.17g"]
+    text += ["thermo 10000", f"run {steps}"]
     return "\n".join(text) + "\n"
 
 

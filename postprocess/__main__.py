@@ -1,31 +1,49 @@
-"""python3 -m postprocess all NAME: summary table, figures and report of campaign NAME."""
+"""python3 -m postprocess all NAME: summary table, figures and report of campaign NAME.
+Also: regime NAME (the weak-to-strong crossover), findings NAME (the findings scorecard),
+export RUN_DIR --to ovito|vtk, movie RUN_DIR, movies NAME (each has its own --help)."""
 
 import argparse
+import sys
 
 from campaigns.grid import load
-from postprocess.figures import all_figures
-from postprocess.report import write_report
-from postprocess.summarise import summarise
+from postprocess import export, movie
 from yade_scripts.provenance import WORK
 
 
+#: commands with options of their own: a run for OVITO or ParaView, its movie, a campaign's movies
+VIEWERS = {"export": export.main, "movie": movie.main, "movies": movie.main_campaign}
+
+
 def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in VIEWERS:
+        return VIEWERS[argv[0]](argv[1:])
     p = argparse.ArgumentParser(prog="python3 -m postprocess", description=__doc__)
-    p.add_argument("command", choices=("all", "summary"))
+    p.add_argument("command", choices=("all", "summary", "regime", "findings", *VIEWERS))
     p.add_argument("campaign")
     p.add_argument("--runs", default=str(WORK / "runs"))
     p.add_argument("--states", default=str(WORK / "states"))
     p.add_argument("--out", default=None, help="default: results/NAME")
     a = p.parse_args(argv)
     from pathlib import Path
+    # here, not at the top: exporting a run or making its movie needs none of the analysis
+    from postprocess.figures import all_figures
+    from postprocess.report import write_report
+    from postprocess.summarise import summarise
     campaign = load(a.campaign)
     out = Path(a.out) if a.out else WORK / "results" / campaign.name
     table = summarise(campaign, Path(a.runs), Path(a.states), out)
     print(f"postprocess: {out / 'summary.csv'} ({len(table)} runs)")
-    if a.command == "all":
+    if a.command in ("all", "findings"):  # the study's findings beside our numbers: findings.md
+        from postprocess.scorecard import write_findings
+        print(f"postprocess: {write_findings(out, Path(a.states))}")
+    if a.command == "all":  # the report takes in findings.md
         figures = all_figures(table, Path(a.runs), Path(a.states), out)
         report = write_report(campaign, table, figures, out)
         print(f"postprocess: {len(figures) // 2} figures and {report}")
+    if a.command == "regime":  # the weak-to-strong crossover: fig_crossover.png/pdf and regime.md
+        from postprocess.regime import write_regime
+        print(f"postprocess: {write_regime(table, Path(a.states), out, campaign.name)}")
 
 
 if __name__ == "__main__":

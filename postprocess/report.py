@@ -7,10 +7,17 @@ from pathlib import Path
 import pandas as pd
 
 from campaigns.grid import Campaign
+from postprocess.ensemble import ensemble
+from postprocess.movie import movies_section
+from postprocess.plotting import CAPTION
+from postprocess.report_ensemble import beyond_law_line, ensemble_section, momentum_section, scaling_section
 from yade_scripts.provenance import atomic_write_text, versions
 
-COLUMNS = ["law", "P0", "u_p", "status", "v_s", "v_s_err", "v_s_arrival", "dEp_over_W", "dynamic_pressure",
-           "N_nc_per_m", "yielded_fraction", "c_sound", "c_max", "steps", "wall_time_s"]
+COLUMNS = ["law", "P0", "u_p", "seed", "status", "v_s", "v_s_err", "v_s_arrival", "dEp_over_W", "dynamic_pressure",
+           "N_nc_per_m", "yielded_fraction", "max_overlap_fraction", "momentum_ratio", "c_sound", "c_max", "steps",
+           "wall_time_s"]
+#: Figures of one run or state (the others plot ensemble means: plotting.CAPTION).
+ONE_PACKING = ("fig01", "fig03", "fig04", "fig05")
 
 
 def steps(campaign) -> str:
@@ -26,15 +33,27 @@ def steps(campaign) -> str:
 def markdown_table(table: pd.DataFrame) -> str:
     t = table.reindex(columns=COLUMNS)
     unsteady = table.get("front_unsteady", pd.Series(False, index=table.index)).eq(True)  # NaN: no front
+    beyond = table.get("beyond_law", pd.Series(False, index=table.index)).eq(True)
     t["P0"] = (t.P0 / 1e3).map("{:.1f}".format)
-    lines = ["| " + " | ".join(["law", "P0 (kPa)", "u_p (m/s)", "status", "v_s (m/s)", "+-", "v_s, arrivals", "dE_p/W",
-                                "p_dyn (Pa)", "N_nc/m", "yielded", "c_sound", "c_max", "steps", "wall (s)"]) + " |",
+    lines = ["| " + " | ".join(["law", "P0 (kPa)", "u_p (m/s)", "seed", "status", "v_s (m/s)", "+-", "v_s, arrivals",
+                                "dE_p/W", "p_dyn (Pa)", "N_nc/m", "yielded", "max overlap / D", "momentum ratio",
+                                "c_sound", "c_max", "steps", "wall (s)"]) + " |",
              "|" + "---|" * len(COLUMNS)]
-    for (_, r), flagged in zip(t.iterrows(), unsteady):
-        status = r.status + (", front not steady" if flagged else "")
-        cells = [r.law, r.P0, f"{r.u_p:g}", status] + [f"{r[c]:.4g}" for c in COLUMNS[4:]]
+    for (_, r), flagged, past in zip(t.iterrows(), unsteady, beyond):
+        status = r.status + (", front not steady" if flagged else "") + (", **beyond law**" if past else "")
+        seed = f"{r.seed:g}" if pd.notna(r.seed) else ""
+        cells = [r.law, r.P0, f"{r.u_p:g}", seed, status] + [f"{r[c]:.4g}" for c in COLUMNS[5:]]
         lines.append("| " + " | ".join(str(c) for c in cells) + " |")
     return "\n".join(lines)
+
+
+def findings_section(out_dir: Path) -> list[str]:
+    """The findings scorecard (findings.md, postprocess/scorecard.py), when it has been written."""
+    path = out_dir / "findings.md"
+    if not path.exists():
+        return []
+    body = path.read_text().split("\n", 1)[1]  # without its title
+    return ["## The study's findings beside ours (findings.md)", *body.splitlines(), ""]
 
 
 def write_report(campaign: Campaign, table: pd.DataFrame, figures: list[Path], out_dir: Path) -> Path:
@@ -46,18 +65,24 @@ def write_report(campaign: Campaign, table: pd.DataFrame, figures: list[Path], o
             f"granules ({first.jam.channel.d_small:g}/{first.jam.channel.d_big:g} m), seed(s) "
             f"{sorted({r.jam.channel.seed for r in campaign.runs})}; {steps(campaign)}.", "",
             f"Versions: YADE {table.yade.iloc[0]}, plugin {v['plugin']}, git {v['git']} "
-            f"(states built at git {', '.join(sorted(set(table.git)))}).", "",
+            f"(states built at git {', '.join(sorted(set(table.git.dropna().astype(str))))}).", "",
             "v_s: speed of the lowest threshold front (0.005 m/s, u_p/160 below u_p = 0.8 m/s), least-squares "
             "fit of its x(t) between 10% of the channel and the far zone; 'v_s, arrivals': the independent "
             "estimate from each bin's arrival time against its position over the same window. A run whose "
-            "two estimates differ by more than 1% is marked 'front not steady' (open markers in the figures). "
+            "two estimates differ by more than 1% is marked 'front not steady' (grey rings in the figures). "
             "A run stopped where an overlap passed the law's "
             "range (status beyond-law) is analysed over what it recorded; a run stopped as unstable or "
             "blown-up gives no numbers (summary.csv has every stop reason).", "",
-            markdown_table(table), ""]
+            *beyond_law_line(table)]
+    ens = ensemble(table)
+    text += ensemble_section(ens) + scaling_section(ens) + momentum_section(ens, table)
+    text += findings_section(out_dir)
+    text += ["## Every run", "", markdown_table(table), ""]
     for path in figures:
         if path.suffix == ".png":
-            text += [f"## {path.stem}", "", f"![{path.stem}]({path.name})", ""]
+            caption = [] if path.stem.startswith(ONE_PACKING) else [CAPTION, ""]
+            text += [f"## {path.stem}", "", f"![{path.stem}]({path.name})", "", *caption]
+    text += movies_section(campaign, out_dir)  # last: links to results/NAME/movies, or how to make them
     out = out_dir / "report.md"
     atomic_write_text(out, "\n".join(text))
     return out

@@ -1,4 +1,5 @@
-"""Every run of a campaign -> results/NAME/summary.csv (one row per run, with the bounds of its state)."""
+"""Every run of a campaign -> results/NAME/summary.csv (one row per run, with the bounds of its state)
+and results/NAME/ensemble.csv (one row per grid point over the campaign's seeds, postprocess.ensemble)."""
 
 from __future__ import annotations
 
@@ -10,25 +11,44 @@ import pandas as pd
 
 from campaigns.grid import Campaign
 from contact_law import Material, Pair
-from postprocess.analysis import analyse
+from postprocess.analysis import QUARTER_DIAMETER, analyse
 from postprocess.bounds import chain_speed_1d, k_max, network_speeds
+from postprocess.ensemble import asked_per_point, ensemble, point_of
+from postprocess.momentum import packing_density, with_momentum_ratios
 from yade_scripts.params import run_is_done
 from yade_scripts.provenance import WORK, atomic_write_text
+
+
+def channel_size(manifest: dict, network) -> tuple[float, float]:
+    """(length, width) of the jammed channel between the walls' faces: the area P0 is measured over
+    (the hydrostatic jam moves the left and top walls). States without recorded faces: the nominal size."""
+    faces = network["faces"] if "faces" in network.files else manifest["report"].get("faces")
+    if faces is not None:
+        x_left, x_right, y_bottom, y_top = map(float, faces)
+        return x_right - x_left, y_top - y_bottom
+    channel = manifest["params"]["channel"]
+    return float(channel.get("length", np.nan)), float(channel.get("width", np.nan))
 
 
 def state_rows(campaign: Campaign, states_dir: Path) -> dict:
     material = Material.brass260()
     out = {}
-    for key in campaign.states:
+    for key, run in campaign.states.items():
         directory = states_dir / key
         manifest = json.loads((directory / "manifest.json").read_text())
-        c_sound, c_max = network_speeds(np.load(directory / "network.npz"), material)
+        network = np.load(directory / "network.npz")
+        c_sound, c_max = network_speeds(network, material)
         report = manifest["report"]
+        length, width = channel_size(manifest, network)
+        mass = float(np.sum(network["mass"]))
         # the state the impact starts from: a Brake state's contacts after the switch (SPEC 3)
         final = report["brake"] if manifest["params"]["law"] == "brake" else report["elastic"]
         d_big = manifest["params"]["channel"]["d_big"]
         big_pair = Pair.of(material, d_big / 2, d_big / 2)
-        out[key] = {"state": key, "c_sound": c_sound, "c_max": c_max,
+        out[key] = {"state": key, "jam": manifest["params"].get("method", run.jam.method),
+                    "seed": manifest["params"]["channel"].get("seed"), "channel_length": length,
+                    "channel_width": width, "granule_mass": mass, "rho_0": packing_density(mass, length, width),
+                    "c_sound": c_sound, "c_max": c_max,
                     "v_max_1d": chain_speed_1d(k_max(big_pair), d_big, material.density),
                     "over_yield_fraction": final["over_yield_fraction"],
                     # the prediction of the elastic state (F > F_y), the same for both laws' states
@@ -44,14 +64,29 @@ def summarise(campaign: Campaign, runs_dir: Path = WORK / "runs", states_dir: Pa
               out_dir: Path | None = None) -> pd.DataFrame:
     out_dir = out_dir or WORK / "results" / campaign.name
     states = state_rows(campaign, states_dir)
+    asked = asked_per_point(run.key for run in campaign.runs)
     rows = []
     for run in campaign.runs:
         directory = runs_dir / run.key
         if not run_is_done(directory, run.request()):
             raise FileNotFoundError(f"run {run.key} is not done with this campaign's parameters and code "
                                     f"(no summary.json, or one made by other options or code): run the campaign")
-        rows.append({**analyse(directory), **states[run.state_key]})
-    table = pd.DataFrame(rows)
+        rows.append({**analyse(directory), **states[run.state_key], "point": point_of(run.key),
+                     "n_asked": asked[point_of(run.key)]})
+    table = per_run_checks(pd.DataFrame(rows))
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out_dir / "summary.csv", table.to_csv(index=False))
+    atomic_write_text(out_dir / "ensemble.csv", ensemble(table).to_csv(index=False))
     return table
+
+
+def per_run_checks(table: pd.DataFrame) -> pd.DataFrame:
+    """The columns computed from a run's row: beyond_law (its largest overlap passed a quarter of
+    the contact's diameter, the law's range, SPEC 2, whatever its status: a campaign may raise the
+    overlap limit past it) and the momentum-balance ratios (postprocess.momentum), and p_dyn / P0."""
+    table = table.copy()
+    overlap = table["max_overlap_fraction"] if "max_overlap_fraction" in table else pd.Series(np.nan, index=table.index)
+    table["beyond_law"] = overlap.astype(float) > QUARTER_DIAMETER
+    if "dynamic_pressure" in table:
+        table["p_dyn_over_P0"] = table["dynamic_pressure"] / table["P0"]
+    return with_momentum_ratios(table)

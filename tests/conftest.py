@@ -1,7 +1,8 @@
-"""Shared helpers: the project root on sys.path, running scripts inside the project's YADE, and
-synthetic run directories for the analysis."""
+"""Shared helpers: the project root on sys.path, running scripts inside the project's YADE,
+synthetic run directories for the analysis, and the smoke campaign made once by `make campaign`."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -40,3 +41,15 @@ def synthetic_run_dir(directory, width, u_p, **series):
     params = {"state": {"channel": {"width": width}}, "impact": {"u_p": u_p}}
     (directory / "params.json").write_text(json.dumps(params))
     return directory
+
+
+@pytest.fixture(scope="session")
+def smoke(tmp_path_factory):
+    """`make campaign CAMPAIGN=smoke` into a fresh WORK, once for the session: the campaign tests
+    and the live SLURM test (which compares its summary with this one) share it."""
+    work = tmp_path_factory.mktemp("work")
+    env = {**os.environ, "MAKEFLAGS": ""}
+    proc = subprocess.run(["make", "--no-print-directory", "campaign", "CAMPAIGN=smoke", f"WORK={work}", "JOBS=1"],
+                          cwd=ROOT, capture_output=True, text=True, env=env, timeout=3600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return work, proc

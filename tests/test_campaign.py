@@ -1,4 +1,5 @@
-"""Campaigns: the grid, its make rules and cluster scripts, and a two-run campaign end to end."""
+"""Campaigns: the grid, its make rules and yade-batch table, and a two-run campaign end to end
+(the `smoke` fixture, tests/conftest.py; SLURM: tests/test_slurm.py)."""
 
 import fcntl
 import json
@@ -11,17 +12,19 @@ import pandas as pd
 import pytest
 
 from campaigns.grid import (STATE_COST_GUESS, CampaignError, batch_table, load, make_rules, progress,
-                            progress_line, slurm_script)
+                            progress_line)
 from conftest import ROOT
 from yade_scripts.params import ImpactParams
 
 
 def test_default_and_paper_grids():
     default, paper = load("default"), load("paper")
-    assert len(paper.runs) == 140 and len(paper.states) == 14  # 7 P0 x 10 u_p x 2 laws
-    assert len(default.runs) == 18 and len(default.states) == 6
+    assert len(paper.runs) == 700 and len(paper.states) == 70  # 7 P0 x 10 u_p x 2 laws x 5 packings
+    assert len(default.runs) == 54 and len(default.states) == 18  # 3 P0 x 3 u_p x 2 laws x 3 packings
+    # the strong shocks run past the law's quarter-diameter overlap to the same front travel (SPEC 2)
+    assert {r.impact.overlap_limit for r in paper.runs + default.runs} == {1.0}
     # one jammed state per (P0, law, seed) serves every u_p
-    assert {r.state_key for r in paper.runs if r.jam.P0 == 102e3 and r.jam.law == "brake"} == {
+    assert {r.state_key for r in paper.runs if r.jam.P0 == 102e3 and r.jam.law == "brake" and r.jam.channel.seed == 1} == {
         "P0=102kPa~law=brake~seed=1~N=1375~W=0.4m~L=4m~jam=hydrostatic"}
 
 
@@ -98,7 +101,7 @@ def test_impact_options_are_validated():
 
 def test_brake_states_are_jammed_after_the_elastic_state_they_start_from(tmp_path):
     rules = make_rules(load("default"), tmp_path)
-    brake = [line for line in rules.splitlines() if line.startswith("$(WORK)/states/P0$(E)50kPa~law$(E)brake")]
+    brake = [line for line in rules.splitlines() if line.startswith("$(WORK)/states/P0$(E)50kPa~law$(E)brake~seed$(E)1~")]
     assert len(brake) == 1 and brake[0].endswith("$(WORK)/states/P0$(E)50kPa~law$(E)hertz~seed$(E)1~N$(E)1375"
                                                    "~W$(E)0.4m~L$(E)4m~jam$(E)hydrostatic/manifest.json")
 
@@ -112,13 +115,6 @@ def test_batch_table_lists_every_run_with_quoted_strings():
     values = dict(zip(names, rows[0].split()))
     assert values["law"] == "'brake'" and float(values["P0"]) == 100e3  # readParamsFromTable eval()s them
     assert values["free_rotations"] == "False"  # a bare boolean, not the (true) string 'False'
-
-
-def test_slurm_script_runs_jams_before_runs():
-    text = slurm_script(load("paper"))
-    assert "#SBATCH --array=0-13" in text and "#SBATCH --array=0-139" in text
-    assert "--dependency=afterok:$jam" in text
-    assert text.count("--jam_only") == 1 and "--law hertz" in text and "--u_p 150.0" in text
 
 
 def fake_run(runs_dir, run, wall=10.0, request=None):
@@ -161,16 +157,6 @@ def test_progress_from_the_command_line(tmp_path):
                                   f"about {(30 + STATE_COST_GUESS) / 2 / 60:.1f} min to go on 2 jobs")
 
 
-@pytest.fixture(scope="module")
-def smoke(tmp_path_factory):
-    work = tmp_path_factory.mktemp("work")
-    env = {**os.environ, "MAKEFLAGS": ""}
-    proc = subprocess.run(["make", "--no-print-directory", "campaign", "CAMPAIGN=smoke", f"WORK={work}", "JOBS=2"],
-                          cwd=ROOT, capture_output=True, text=True, env=env, timeout=3600)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    return work, proc
-
-
 def test_two_run_campaign_gives_summary_figures_and_report(smoke):
     work, proc = smoke
     results = work / "results" / "smoke"
@@ -182,7 +168,7 @@ def test_two_run_campaign_gives_summary_figures_and_report(smoke):
     assert table.dynamic_pressure.iloc[1] > table.dynamic_pressure.iloc[0] > 0  # stronger piston, more pressure
     assert (table.c_max > table.c_sound).all()
     figures = sorted(p.name for p in results.glob("fig*.png"))
-    assert len(figures) == 10 and all((results / f).stat().st_size > 10_000 for f in figures)
+    assert len(figures) == 11 and all((results / f).stat().st_size > 10_000 for f in figures)
     report = (results / "report.md").read_text()
     assert "fig07_speed_elastoplastic.png" in report and "| brake |" in report
     assert "2/2 runs done" in proc.stdout

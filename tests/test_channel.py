@@ -64,7 +64,11 @@ def test_jammed_state_carries_P0_at_rest_near_hydrostatic(impacts, law):
     if law == "brake":  # yielded contacts relax a little under the fixed walls after the switch
         assert -0.001 < report["brake"]["P0_drop_at_switch"] < 0.03
     assert final["KE"] <= 1e-8
-    assert 0.85 < final["stress_ratio"] < 1.15
+    # each wall pair was jammed to P0 on its own (pressure control): YADE measures it at rest
+    assert report["minimisation"]["method"] == "hydrostatic"
+    assert report["elastic"]["sigma_xx"] == pytest.approx(P0, rel=0.005)
+    assert report["elastic"]["sigma_yy"] == pytest.approx(P0, rel=0.005)
+    assert 0.98 < final["stress_ratio"] < 1.02  # the switch to Brake keeps it hydrostatic too
     assert 3.0 < final["coordination"] < 4.5  # frictionless discs jam near isostaticity (4)
     if law == "brake":
         # at 100 kPa a typical contact carries ~P0 D^2 = 160 N against F_y = 32-129 N between

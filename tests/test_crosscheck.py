@@ -108,16 +108,23 @@ def test_plugin_elastic_switch_equals_yade_hertz_mindlin(small_hertz_run, tmp_pa
     assert r["max_rel_diff_walls"] < 1e-7  # YADE's hertzian walls: R* = R (1 - 1e-8)
 
 
-def test_fixed_walls_as_planes_integrate_the_same_impact_as_regions(tmp_path):
-    """The benchmark's baseline is LAMMPS at its fastest input (fixed walls as wall/gran planes, 1.2x
-    faster than regions): it must give the cross-check input's physics, step by step."""
-    from crosscheck.lammps_run import input_script
-    n, squeeze = 20, 1e-5  # a chain touching the piston, pressed into the right wall and between bottom and top
+def pressed_chain(n=20, squeeze=1e-5):
+    """A chain touching the piston, pressed into the right wall and onto the bottom, under a top wall
+    it does not touch: LAMMPS's `wall/gran ... yplane lo hi` pair applies only the nearer of its two
+    walls to an atom, the same physics as two region walls while no atom touches both (as in every
+    channel, at least two big diameters wide)."""
     x = R - squeeze + np.arange(n) * (2 * R - squeeze)
     y = np.full(n, R - squeeze / 2)
     x_right = x[-1] + R - squeeze
-    network = {"x": x, "y": y, "radius": np.full(n, R), "mass": np.full(n, BRASS.density * 4 / 3 * math.pi * R**3),
-               "faces": np.array([0.0, x_right, 0.0, 2 * R - squeeze])}
+    return {"x": x, "y": y, "radius": np.full(n, R), "mass": np.full(n, BRASS.density * 4 / 3 * math.pi * R**3),
+            "faces": np.array([0.0, x_right, 0.0, 4 * R])}
+
+
+def test_fixed_walls_as_planes_integrate_the_same_impact_as_regions(tmp_path):
+    """The fixed walls as wall/gran planes (1.2x faster than regions) must give the cross-check
+    input's physics, step by step."""
+    from crosscheck.lammps_run import input_script
+    network = pressed_chain()
     energies = {}
     for walls in ("region", "plane"):
         directory = tmp_path / walls
@@ -132,3 +139,34 @@ def test_fixed_walls_as_planes_integrate_the_same_impact_as_regions(tmp_path):
     assert np.array_equal(energies["region"], energies["plane"])  # piston force and KE, every step
     with pytest.raises(ValueError, match="fixed_walls"):
         input_script(network, BRASS, 20.0, 1e-7, 10, 10, skin=2e-3, fixed_walls="box")
+
+
+def test_the_benchmarks_fastest_lammps_input_integrates_the_cross_check_impact(tmp_path):
+    """The benchmark's LAMMPS baseline (planes, the neighbour list checked every 10 steps, no spin
+    integration, no enforce2d) gives the cross-check input's kinetic energy at every step, to
+    round-off, with no dangerous neighbour build; the options' defaults are the cross-check input."""
+    from benchmarks.throughput import BASELINE, LAMMPS_INPUTS
+    from crosscheck.lammps_run import input_script
+    network = pressed_chain()
+    default = input_script(network, BRASS, 20.0, 1e-7, 3000, 1000, skin=2e-3)
+    for line in ("neigh_modify delay 0 every 1 check yes", "fix integrate all nve/sphere", "fix plane all enforce2d",
+                 "region piston contacts", "fix out all ave/time 1 1 1 c_fp c_ke file forces.txt\n", "dump frames"):
+        assert line in default
+    energies, logs = {}, {}
+    for name in ("region", BASELINE):
+        directory = tmp_path / name
+        directory.mkdir()
+        write_data(network, directory / "data.lmp")
+        script = input_script(network, BRASS, 20.0, 1e-7, 6000, 1000, skin=2e-3, precise=True, frames=False,
+                              **LAMMPS_INPUTS[name][1])
+        (directory / "in.impact").write_text(script)
+        subprocess.run([LMP, "-in", "in.impact", "-log", "log.txt", "-screen", "none"], cwd=directory, check=True)
+        energies[name] = np.loadtxt(directory / "forces.txt")[:, -1]  # KE, the last column
+        logs[name] = (directory / "log.txt").read_text()
+    assert "every 10" in logs[BASELINE] and "fix integrate all nve\n" in logs[BASELINE]
+    builds = int(logs[BASELINE].split("Neighbor list builds = ")[1].split()[0])
+    assert builds >= 3 and "Dangerous builds = 0" in logs[BASELINE]  # the chain moves: the list is rebuilt
+    ke = energies["region"]
+    assert ke[-1] > 0
+    late = ke > 1e-3 * ke.max()
+    assert np.max(np.abs(energies[BASELINE][late] / ke[late] - 1)) < 1e-12

@@ -61,16 +61,17 @@ def test_figure_helpers_never_pick_an_unusable_run():
 
 
 def test_figure_2_draws_each_pressure_once_per_curve(tmp_path, monkeypatch):
-    """Both laws' states of a P0 were drawn, so every elastic point appeared twice."""
+    """Both laws' states of a P0 were drawn, so every elastic point appeared twice (the curves are
+    ensemble means with error bars: Axes.errorbar)."""
     drawn = []
     import matplotlib.axes
-    original = matplotlib.axes.Axes.plot
+    original = matplotlib.axes.Axes.errorbar
 
     def spy(self, *args, **kwargs):
         drawn.append((np.asarray(args[0]), kwargs.get("label")))
         return original(self, *args, **kwargs)
 
-    monkeypatch.setattr(matplotlib.axes.Axes, "plot", spy)
+    monkeypatch.setattr(matplotlib.axes.Axes, "errorbar", spy)
     fig2_yielded(table(), tmp_path)
     assert len(drawn) == 2
     for x, label in drawn:

@@ -12,22 +12,40 @@ def brass(**overrides):
     return wrapper.BrakeMat(**overrides)
 
 
+def geometry_functors(hertzian_walls=True, shear=False):
+    """The Ig2 functors of sphere-sphere and box-sphere contacts. The Brake law reads only the
+    normal and the overlap, so by default these are the plugin's normal-only functors
+    (contact_law/NormalScGeom.hpp: YADE's ScGeom numbers to the bit, without the shear increment
+    that costs a third of the geometry); shear=True gives YADE's own, for laws that read shear.
+    hertzian_walls: the flag that gives box walls a huge reference radius (R* comes from the
+    shapes anyway, in the Ip2 functor)."""
+    if shear:
+        return [wrapper.Ig2_Sphere_Sphere_ScGeom(), wrapper.Ig2_Box_Sphere_ScGeom(hertzian=hertzian_walls)]
+    return [wrapper.Ig2_Sphere_Sphere_NormalScGeom(), wrapper.Ig2_Box_Sphere_NormalScGeom(hertzian=hertzian_walls)]
+
+
 def contact_engines(elastic=False, hertzian_walls=True):
     """ForceResetter, collider and the interaction loop of frictionless spheres and box walls.
 
     elastic: start with the Hertz law (the Brake law's elastic switch) instead of Brake's.
-    hertzian_walls: the Ig2 flag that gives box walls a huge radius; the Ip2 functor takes R* from
-    the shapes anyway, so a wall contact has R* = R_granule either way.
+    hertzian_walls: see geometry_functors.
     """
     return [
         wrapper.ForceResetter(),
         wrapper.InsertionSortCollider([wrapper.Bo1_Sphere_Aabb(), wrapper.Bo1_Box_Aabb()]),
         wrapper.InteractionLoop(
-            [wrapper.Ig2_Sphere_Sphere_ScGeom(), wrapper.Ig2_Box_Sphere_ScGeom(hertzian=hertzian_walls)],
+            geometry_functors(hertzian_walls),
             [wrapper.Ip2_BrakeMat_BrakeMat_BrakePhys()],
             [wrapper.Law2_ScGeom_BrakePhys_Brake(elastic=elastic)],
         ),
     ]
+
+
+def integrator(damping=0.0):
+    """The scenes' NewtonIntegrator: SphereNewtonIntegrator (yade_scripts/SphereNewtonIntegrator.hpp),
+    NewtonIntegrator's numbers to the bit without the angular work of granules that cannot rotate
+    and without Cundall's damping when it is zero."""
+    return wrapper.SphereNewtonIntegrator(damping=damping, gravity=(0, 0, 0), label="newton")
 
 
 def _functor(omega, dispatcher, kind):
@@ -60,7 +78,7 @@ def use_yade_hertz_mindlin(omega=None):
     for b in omega.bodies:
         b.material = fm
     loop = [e for e in omega.engines if isinstance(e, wrapper.InteractionLoop)][0]
-    loop.geomDispatcher.functors = [wrapper.Ig2_Sphere_Sphere_ScGeom(), wrapper.Ig2_Box_Sphere_ScGeom(hertzian=True)]
+    loop.geomDispatcher.functors = geometry_functors(hertzian_walls=True, shear=True)  # Mindlin reads shear
     loop.physDispatcher.functors = [wrapper.Ip2_FrictMat_FrictMat_MindlinPhys()]
     loop.lawDispatcher.functors = [wrapper.Law2_ScGeom_MindlinPhys_Mindlin()]
     omega.interactions.clear()

@@ -16,11 +16,15 @@ WORK = Path(os.environ.get("SHOCK_WORKDIR", str(ROOT))).resolve()
 STATE_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brass260.json",
                  "contact_law/brake.py", "yade_scripts/laws.py", "yade_scripts/packing.py", "yade_scripts/minimiser.py",
                  "yade_scripts/scene.py", "yade_scripts/jam.py", "yade_scripts/params.py",
-                 "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp")  # the probe's critical step sets the relaxation's
+                 "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp",  # the probe's critical step sets the relaxation's
+                 "contact_law/NormalScGeom.cpp", "contact_law/NormalScGeom.hpp",  # the step's engines
+                 "yade_scripts/SphereNewtonIntegrator.cpp", "yade_scripts/SphereNewtonIntegrator.hpp")
 #: Sources that decide what a run records (a change reruns campaign runs).
 RUN_SOURCES = STATE_SOURCES + ("yade_scripts/impact.py", "yade_scripts/rules.py", "yade_scripts/run.py")
 PLUGIN_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brass260.json",
-                  "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp")
+                  "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp",
+                  "contact_law/NormalScGeom.cpp", "contact_law/NormalScGeom.hpp",
+                  "yade_scripts/SphereNewtonIntegrator.cpp", "yade_scripts/SphereNewtonIntegrator.hpp")
 
 
 def sources_hash(paths) -> str:

@@ -10,7 +10,7 @@ from typing import NamedTuple
 import numpy as np
 from yade import Vector3, utils, wrapper
 
-from yade_scripts.laws import brass, contact_engines
+from yade_scripts.laws import brass, contact_engines, integrator
 from yade_scripts.packing import stress_from_wall_forces
 
 LEFT, RIGHT, BOTTOM, TOP = 0, 1, 2, 3
@@ -43,8 +43,7 @@ def build(packing, elastic=True, damping=0.0):
         body = utils.sphere(Vector3(float(x), float(y), 0.0), float(r), material=mat)
         body.state.blockedDOFs = "zXYZ"
         O.bodies.append(body)
-    O.engines = contact_engines(elastic=elastic) + [
-        wrapper.NewtonIntegrator(damping=damping, gravity=(0, 0, 0), label="newton")]
+    O.engines = contact_engines(elastic=elastic) + [integrator(damping)]
     return mat
 
 

@@ -1,0 +1,371 @@
+"""A movie of one run: the channel at every record, granules coloured by v_x / u_p, the force
+chains over them, the front of each velocity threshold marked, the time shown; below, the v_x
+profile the fronts are read from (postprocess/fronts.py).
+
+    python3 -m postprocess movie RUN_DIR [--out FILE]      (default RUN_DIR/movie.mp4)
+    python3 -m postprocess movies CAMPAIGN                 the campaign report's movies
+
+MP4 (H.264) through ffmpeg; a GIF through Pillow when ffmpeg is missing. The run keeps its contacts
+at every tenth record (yade_scripts/impact.py): in between, the chains drawn are those of the last
+record that kept them, at the granules' present positions, and the frame says which record.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import EllipseCollection, LineCollection  # noqa: E402
+from matplotlib.colors import TwoSlopeNorm  # noqa: E402
+from PIL import Image  # noqa: E402
+
+from postprocess.fronts import profile_fronts, profiles  # noqa: E402
+from postprocess.records import Records  # noqa: E402
+from yade_scripts.rules import thresholds  # noqa: E402
+
+DPI = 120
+#: The channel's picture (pixels): at most this wide, and this high for short channels; margins
+#: around it (left, right with the colour bar, top with the title, the gap to the profile, the
+#: profile, bottom). The study's 4 m x 0.4 m channel gives 1920 x 544 pixels.
+CHANNEL_WIDTH, CHANNEL_HEIGHT = 1680, 360
+LEFT, RIGHT, TOP, GAP, PROFILE, BOTTOM = 100, 140, 80, 45, 180, 55
+#: Walls drawn this thick (m).
+WALL = 0.02
+#: A movie lasts about this long (s) at 10-30 frames per second.
+SECONDS = 10.0
+#: Longer runs are thinned to at most this many frames.
+MAX_FRAMES = 600
+#: The colour scale of v_x / u_p: white at rest, red forward, blue backward.
+NORM = dict(vmin=-0.5, vcenter=0.0, vmax=1.5)
+#: The report's movies: the Brake law at 212 kPa, the weakest and a strong piston (SPEC).
+REPORT_RUNS = dict(law="brake", P0=212e3, u_p=(0.8, 70.0))
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def ffmpeg_path() -> str | None:
+    return shutil.which("ffmpeg")
+
+
+class Mp4Sink:
+    """Frames (RGBA buffers) piped into ffmpeg as raw video, encoded as H.264: yuv420p, the pixel
+    format every player reads; CRF 23 keeps the granules sharp."""
+
+    def __init__(self, path: Path, size: tuple[int, int], fps: float, ffmpeg: str):
+        self.process = subprocess.Popen(
+            [ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgba", "-s", f"{size[0]}x{size[1]}",
+             "-r", f"{fps:g}", "-i", "-", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "23",
+             "-movflags", "+faststart", str(path)], stdin=subprocess.PIPE)
+
+    def add(self, rgba):
+        self.process.stdin.write(rgba)
+
+    def close(self):
+        self.process.stdin.close()
+        if self.process.wait() != 0:
+            raise RuntimeError(f"ffmpeg exited {self.process.returncode}")
+
+
+class GifSink:
+    """Frames kept at half size in 256 colours (300 frames at full size in RGB would hold about
+    1 GB), written by Pillow at the end."""
+
+    def __init__(self, path: Path, size: tuple[int, int], fps: float):
+        self.path, self.size, self.fps, self.frames = path, size, fps, []
+
+    def add(self, rgba):
+        image = Image.frombuffer("RGBA", self.size, bytes(rgba), "raw", "RGBA", 0, 1).convert("RGB")
+        self.frames.append(image.resize((self.size[0] // 2, self.size[1] // 2), Image.LANCZOS).quantize(256))
+
+    def close(self):
+        self.frames[0].save(self.path, format="GIF", save_all=True, append_images=self.frames[1:],
+                            duration=round(1000 / self.fps), loop=0)
+
+
+def chain_widths(F: np.ndarray, F_ref: float) -> np.ndarray:
+    """Line widths (points) proportional to the force, F_ref drawn 1 point wide; capped at 2.5
+    points so that the chains behind a strong shock do not hide the granules' colours."""
+    return np.clip(F / F_ref, 0.0, 2.5)
+
+
+class MovieFrame:
+    """The figure of one run; draw(frame) moves its artists to a record (nothing is recreated)."""
+
+    def __init__(self, records: Records):
+        self.records = r = records
+        x_left, self.x_right, y_bottom, y_top = r.walls
+        s = r.series
+        self.thresholds = thresholds(r.u_p)
+        self.centres, means = profiles(s["x"], s["vx"], x_left, self.x_right)
+        self.fronts = profile_fronts(self.centres, means, self.thresholds)
+        self.profile = means / r.u_p
+        forces = [r.contacts(f).F for f in r.contact_frames]
+        forces = np.concatenate(forces) if forces else np.zeros(0)
+        # one force scale for the whole run, so that a chain's width means the same force throughout
+        self.F_ref = float(np.percentile(forces[forces > 0], 99)) if np.any(forces > 0) else 1.0
+
+        # the channel to scale, across the picture; short channels as high as CHANNEL_HEIGHT
+        length, height = self.x_right - x_left + 2 * WALL, y_top - y_bottom + 2 * WALL
+        w = min(CHANNEL_WIDTH, CHANNEL_HEIGHT * length / height)
+        h = w * height / length
+        W = 2 * round((LEFT + w + RIGHT) / 2)  # even sizes, as H.264 in yuv420p wants
+        H = 2 * round((TOP + h + GAP + PROFILE + BOTTOM) / 2)
+        self.fig = fig = plt.figure(figsize=(W / DPI, H / DPI), dpi=DPI)
+        left, width = LEFT / W, w / W
+        bottom_channel = (BOTTOM + PROFILE + GAP) / H
+        self.ax = ax = fig.add_axes([left, bottom_channel, width, h / H])
+        self.ax_profile = axp = fig.add_axes([left, BOTTOM / H, width, PROFILE / H])
+        cax = fig.add_axes([left + width + 12 / W, bottom_channel, 12 / W, h / H])
+
+        ax.set_xlim(x_left - WALL, self.x_right + WALL)
+        ax.set_ylim(y_bottom - WALL, y_top + WALL)
+        ax.set_aspect("equal")
+        ax.set_yticks([y_bottom, y_top], [f"{y_bottom:.3g}", f"{y_top:.3g}"])
+        ax.tick_params(labelbottom=False, labelsize=8)
+        ax.set_ylabel("y (m)", fontsize=8)
+        for y0, y1 in ((y_bottom - WALL, y_bottom), (y_top, y_top + WALL)):
+            ax.axhspan(y0, y1, color="0.55", lw=0)
+        ax.axvspan(self.x_right, self.x_right + WALL, color="0.55", lw=0)
+        self.piston = ax.axvspan(x_left - WALL, x_left, color="0.35", lw=0)
+        self.granules = EllipseCollection(2 * r.radius, 2 * r.radius, 0, units="xy", offsets=r.position(0),
+                                          offset_transform=ax.transData, cmap="RdBu_r", norm=TwoSlopeNorm(**NORM),
+                                          edgecolors="0.6", linewidths=0.2)
+        self.granules.set_array(r.velocity(0)[:, 0] / r.u_p)
+        ax.add_collection(self.granules)
+        self.chains = LineCollection([], colors="k", alpha=0.85, capstyle="round")
+        ax.add_collection(self.chains)
+        bar = fig.colorbar(self.granules, cax=cax, ticks=np.arange(NORM["vmin"], NORM["vmax"] + 0.01, 0.5))
+        bar.set_label("$v_x / u_p$", fontsize=9)
+        bar.ax.tick_params(labelsize=8)
+
+        colours = plt.cm.viridis(np.linspace(0, 0.85, len(self.thresholds)))
+        self.front_lines = [(ax.axvline(np.nan, color=c, lw=1.6, ls="--"),
+                             axp.axvline(np.nan, color=c, lw=1.2, ls="--")) for c in colours]
+        for threshold, c in zip(self.thresholds, colours):
+            axp.axhline(threshold / r.u_p, color=c, lw=0.8, ls=":",
+                        label=f"front at $v_x$ = {threshold:.3g} m/s")
+        (self.profile_line,) = axp.plot(self.centres, self.profile[0], "k.-", ms=3, lw=0.8,
+                                        label="$v_x / u_p$, mean of 80 bins")
+        axp.set_yscale("log")
+        axp.set_ylim(0.3 * min(self.thresholds) / r.u_p, 3)
+        axp.set_xlim(ax.get_xlim())
+        axp.set_xlabel("x (m)", fontsize=9)
+        axp.set_ylabel("$v_x / u_p$", fontsize=9)
+        axp.tick_params(labelsize=8)
+        self.legend = axp.legend(loc="lower left", fontsize=7, ncol=3, framealpha=0.9)
+
+        p = r.params
+        law = {"brake": "elastoplastic (Brake)", "hertz": "elastic (Hertz)"}.get(p.get("law"), p.get("law"))
+        line1, line2 = 1 - 25 / H, 1 - 58 / H
+        fig.text(left, line1, f"{law}, P0 = {p['state']['P0'] / 1e3:g} kPa, u_p = {r.u_p:g} m/s, "
+                 f"{len(r.radius)} granules, {self.x_right - x_left:.3g} m x {y_top - y_bottom:.3g} m",
+                 fontsize=10, va="center")
+        self.clock = fig.text(left, line2, "", fontsize=11, va="center", family="monospace")
+        # under the channel: the title lines are too short for it beside the clock in a short channel
+        self.chain_note = fig.text(left + width, bottom_channel - 16 / H, "", fontsize=8, ha="right", va="center",
+                                   color="0.3")
+
+        self.dynamic = [self.piston, self.granules, self.chains, *(a for pair in self.front_lines for a in pair),
+                        self.profile_line, self.legend, self.clock, self.chain_note]
+        for artist in self.dynamic:
+            artist.set_animated(True)
+        self.background = None
+        self.size = tuple(int(round(v)) for v in self.fig.bbox.size)
+
+    def render(self, frame: int):
+        """The frame's RGBA pixels. The axes, ticks, walls and colour bar are drawn once and
+        restored under the moving artists: a full redraw spends most of its time on the ticks."""
+        canvas = self.fig.canvas
+        if self.background is None:
+            canvas.draw()
+            self.background = canvas.copy_from_bbox(self.fig.bbox)
+        self.draw(frame)
+        canvas.restore_region(self.background)
+        for artist in self.dynamic:
+            self.fig.draw_artist(artist)
+        return canvas.buffer_rgba()
+
+    def draw(self, frame: int):
+        r = self.records
+        pos = r.position(frame)
+        self.granules.set_offsets(pos)
+        self.granules.set_array(r.velocity(frame)[:, 0] / r.u_p)
+        x_piston = r.x_piston(frame)
+        self.piston.set_xy([[self.ax.get_xlim()[0], 0], [self.ax.get_xlim()[0], 1], [x_piston, 1], [x_piston, 0]])
+        source = r.latest_contact_frame(frame)
+        if source is None:
+            self.chains.set_segments([])
+            self.chain_note.set_text("no contacts recorded")
+        else:
+            contacts = r.contacts(source)
+            start, end = r.contact_ends(frame, contacts)
+            self.chains.set_segments(np.stack([start, end], axis=1))
+            self.chains.set_linewidths(chain_widths(contacts.F, self.F_ref))
+            when = "this record" if source == frame else f"record {source}, {r.t[source] * 1e3:.3f} ms"
+            self.chain_note.set_text(f"force chains of {when}; 1 pt wide = {self.F_ref:.3g} N")
+        for (line, line_p), x in zip(self.front_lines, self.fronts[frame]):
+            for artist in (line, line_p):
+                artist.set_xdata([x, x])
+                artist.set_visible(bool(np.isfinite(x)))
+        self.profile_line.set_ydata(self.profile[frame])
+        self.clock.set_text(f"t = {r.t[frame] * 1e3:6.3f} ms  record {frame:3d}/{r.frames - 1}")
+
+
+def movie_frames(n_records: int, max_frames: int = MAX_FRAMES) -> list[int]:
+    """Every record, or every k-th (and the last) when there are more than max_frames."""
+    every = max(1, -(-n_records // max_frames))
+    return sorted(set(range(0, n_records, every)) | {n_records - 1})
+
+
+def make_movie(run_dir: Path, out: Path | None = None, fps: float | None = None,
+               max_frames: int = MAX_FRAMES) -> dict:
+    """Draw the run's records into an MP4 (a GIF, at half size, when ffmpeg is missing or `out`
+    ends in .gif); returns what was made (path, frames, fps, seconds, megabytes, wall time)."""
+    start = time.perf_counter()
+    records = Records(Path(run_dir))
+    frames = movie_frames(records.frames, max_frames)
+    fps = fps or float(np.clip(len(frames) / SECONDS, 10, 30))
+    path = Path(out) if out else records.directory / "movie.mp4"
+    ffmpeg = ffmpeg_path()
+    if path.suffix != ".gif" and not ffmpeg:
+        path = path.with_suffix(".gif")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    movie = MovieFrame(records)
+    # written beside the movie and renamed when complete; the suffix stays last, since ffmpeg
+    # chooses the container by it
+    partial = path.with_name(f"{path.stem}.partial{path.suffix}")
+    try:
+        sink = GifSink(partial, movie.size, fps) if path.suffix == ".gif" else Mp4Sink(partial, movie.size, fps, ffmpeg)
+        for frame in frames:
+            sink.add(movie.render(frame))
+        sink.close()
+        os.chmod(partial, 0o666 & ~_umask())
+        os.replace(partial, path)
+    finally:
+        partial.unlink(missing_ok=True)
+        plt.close(movie.fig)
+    return {"path": path, "frames": len(frames), "fps": fps, "seconds": len(frames) / fps,
+            "MB": path.stat().st_size / 1e6, "wall_s": time.perf_counter() - start}
+
+
+def save_frame(run_dir: Path, frame: int, out: Path) -> Path:
+    """One frame of the movie as a PNG, as the movie draws it (for the README, and to look at)."""
+    movie = MovieFrame(Records(Path(run_dir)))
+    Image.frombuffer("RGBA", movie.size, bytes(movie.render(frame)), "raw", "RGBA", 0, 1).convert("RGB").save(out)
+    plt.close(movie.fig)
+    return out
+
+
+# --- the campaign report's movies -------------------------------------------------------------
+
+def report_runs(campaign) -> list:
+    """The campaign's runs the report shows as movies (REPORT_RUNS): one per piston speed, of the
+    lowest seed, in order of u_p."""
+    chosen = {}
+    for run in sorted(campaign.runs, key=lambda run: run.jam.channel.seed):
+        wanted = run.jam.law == REPORT_RUNS["law"] and run.jam.P0 == REPORT_RUNS["P0"]
+        if wanted and run.impact.u_p in REPORT_RUNS["u_p"]:
+            chosen.setdefault(run.impact.u_p, run)
+    return [chosen[u_p] for u_p in sorted(chosen)]
+
+
+def movie_path(out_dir: Path, run) -> Path | None:
+    """The movie of `run` under out_dir/movies (MP4, or the GIF made without ffmpeg), None if not made."""
+    for suffix in (".mp4", ".gif"):
+        path = Path(out_dir) / "movies" / f"{run.key}{suffix}"
+        if path.is_file():
+            return path
+    return None
+
+
+def campaign_movies(campaign, runs_dir: Path, out_dir: Path, log=print) -> list[dict]:
+    """The report's movies into out_dir/movies/KEY.mp4, for the runs that are done (by the
+    campaign's rule: its parameters and code); a movie newer than its run's records is kept."""
+    from yade_scripts.params import run_is_done
+    made = []
+    for run in report_runs(campaign):
+        run_dir = Path(runs_dir) / run.key
+        if not run_is_done(run_dir, run.request()):
+            log(f"movie: {run.key} is not done with the campaign's parameters and code: no movie")
+            continue
+        kept = movie_path(out_dir, run)
+        if kept and kept.stat().st_mtime > (run_dir / "series.npz").stat().st_mtime:
+            log(f"movie: {kept} is up to date")
+            continue
+        made.append(make_movie(run_dir, Path(out_dir) / "movies" / f"{run.key}.mp4"))
+        log(f"movie: {made[-1]['path']} ({made[-1]['frames']} frames, {made[-1]['seconds']:.1f} s, "
+            f"{made[-1]['MB']:.1f} MB, made in {made[-1]['wall_s']:.0f} s)")
+    return made
+
+
+def movies_section(campaign, out_dir: Path) -> list[str]:
+    """The report's "Movies" section (markdown lines): a link per movie, or how to make it."""
+    runs = report_runs(campaign)
+    lines = ["## Movies", ""]
+    if not runs:
+        return lines + [f"This campaign has no {REPORT_RUNS['law']} run at P0 = {REPORT_RUNS['P0'] / 1e3:g} kPa "
+                        f"and u_p = {' or '.join(f'{u:g}' for u in REPORT_RUNS['u_p'])} m/s to show.", ""]
+    lines.append("The channel at every record: granules coloured by v_x / u_p, force chains, the fronts of "
+                 "the thresholds (dashed) over the v_x profile. Any run: `make movie RUN=KEY`.")
+    lines.append("")
+    for run in runs:
+        path = movie_path(out_dir, run)
+        what = f"u_p = {run.impact.u_p:g} m/s, P0 = {run.jam.P0 / 1e3:g} kPa, {run.jam.law}"
+        lines.append(f"- {what}: [{path.suffix[1:].upper()}, {path.stat().st_size / 1e6:.1f} MB]"
+                     f"({path.relative_to(out_dir)})" if path else
+                     f"- {what}: not made yet: `make movies CAMPAIGN={campaign.name}`")
+    return lines + [""]
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python3 -m postprocess movie", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("run_dir", type=Path)
+    p.add_argument("--out", type=Path, default=None, help="default: RUN_DIR/movie.mp4 (.gif without ffmpeg)")
+    p.add_argument("--fps", type=float, default=None, help=f"default: about {SECONDS:g} s in all, 10-30 fps")
+    p.add_argument("--max-frames", type=int, default=MAX_FRAMES)
+    p.add_argument("--frame", type=int, default=None, help="save only this record as a PNG (--out FILE.png)")
+    a = p.parse_args(argv)
+    if not (a.run_dir / "series.npz").is_file():
+        p.error(f"{a.run_dir} holds no series.npz: not a finished run")
+    if a.frame is not None:
+        print(f"movie: {save_frame(a.run_dir, a.frame, a.out or a.run_dir / f'frame-{a.frame}.png')}")
+        return 0
+    made = make_movie(a.run_dir, a.out, a.fps, a.max_frames)
+    print(f"movie: {made['path']} ({made['frames']} frames at {made['fps']:.3g} fps, {made['seconds']:.1f} s, "
+          f"{made['MB']:.2f} MB, made in {made['wall_s']:.1f} s)")
+    return 0
+
+
+def main_campaign(argv=None):
+    from campaigns.grid import load
+    from yade_scripts.provenance import WORK, atomic_write_text
+    p = argparse.ArgumentParser(prog="python3 -m postprocess movies",
+                                description="The campaign report's movies: results/NAME/movies/KEY.mp4")
+    p.add_argument("campaign")
+    p.add_argument("--runs", type=Path, default=WORK / "runs")
+    p.add_argument("--out", type=Path, default=None, help="default: results/NAME")
+    a = p.parse_args(argv)
+    campaign = load(a.campaign)
+    out_dir = a.out or WORK / "results" / campaign.name
+    campaign_movies(campaign, a.runs, out_dir)
+    report = out_dir / "report.md"
+    if report.is_file():  # its Movies section, written before the movies were, now links them
+        text = report.read_text()
+        head = text[:text.index("## Movies")] if "## Movies" in text else text + "\n"
+        atomic_write_text(report, head + "\n".join(movies_section(campaign, out_dir)))
+        print(f"movie: {report} links them")
+    return 0
