@@ -148,10 +148,11 @@ def figure(table, path):
                     xytext=(-8 if longer else 8, 0), ha="right" if longer else "left", va="center", fontsize=8)
     ax.set_xscale("log")
     ax.set_xticks(sorted(set(table.granules)), [str(int(n)) for n in sorted(set(table.granules))])
-    ax.minorticks_off()
     ax.set_xlabel("granules N")
     ax.set_ylabel("time per granule-step (µs)")
-    ax.set_ylim(bottom=0)
+    ax.set_yscale("log")  # two threads on busy cores can cost ten times one
+    ax.set_yticks([0.1, 0.2, 0.5, 1, 2, 5, 10, 20], ["0.1", "0.2", "0.5", "1", "2", "5", "10", "20"])
+    ax.minorticks_off()
     ax.set_title("Brake step, P0 = 102 kPa, u_p = 10 m/s, dt = 1e-7 s")
     ax.legend()
     fig.tight_layout()
@@ -165,12 +166,14 @@ def markdown(table, runs, widest, a):
              f"(each the fastest of {a.repeats} interleaved rounds; spread: (fastest - slowest) / fastest); "
              "jamming: a fresh state, elastic then Brake, one thread, the whole process (minimisation alone in "
              "brackets); RSS: the process's peak resident memory", "",
-             "| channel | granules | contacts | jamming (s) | steps/s, 1 thread | 2 threads | granule-steps/s, 1 | 2 | "
-             "µs per granule-step, 1 | 2 | µs of CPU per granule-step, 1 | 2 threads / 1 | peak RSS (MB), 1 | 2 |",
-             "|" + "---|" * 14]
+             "| channel | granules | contacts | jamming (s) | its peak RSS (MB) | steps/s, 1 thread | 2 threads | "
+             "granule-steps/s, 1 | 2 | µs per granule-step, 1 | 2 | µs of CPU per granule-step, 1 | 2 threads / 1 | "
+             "peak RSS (MB), 1 | 2 |",
+             "|" + "---|" * 15]
     for _, r in table.iterrows():
         minimisation = "" if pd.isna(r.minimisation_s) else f" ({r.minimisation_s:.1f})"
-        lines.append(f"| {r.width:g} m x {r.length:g} m | {int(r.granules)} | {int(r.contacts)} | {r.jam_s:.1f}{minimisation} | "
+        lines.append(f"| {r.width:g} m x {r.length:g} m | {int(r.granules)} | {int(r.contacts)} | "
+                     f"{r.jam_s:.1f}{minimisation} | {r.jam_rss_mb:.0f} | "
                      f"{r.steps_per_s_1:.0f} ({r.spread_1:.0%}) | {r.steps_per_s_2:.0f} ({r.spread_2:.0%}) | "
                      f"{r.granule_steps_per_s_1:.3g} | {r.granule_steps_per_s_2:.3g} | {r.us_per_granule_step_1:.3f} | "
                      f"{r.us_per_granule_step_2:.3f} | {r.cpu_us_per_granule_step_1:.3f} | {r.speedup_2:.2f} | "

@@ -69,11 +69,20 @@ def main(argv):
     O.timingEnabled = True
     for e in O.engines:
         e.execTime, e.execCount = 0, 0
+    # the wall clock read inside the loop, after the first and the last step: O.run(n, True) waits
+    # in 40 ms slices, which would add up to 40 ms to a run of about a second
+    import builtins
+    marks = []
+    builtins._steps_mark = lambda: marks.append(time.perf_counter())  # PyRunner commands run in __main__
+    O.engines = O.engines + [wrapper.PyRunner(command="_steps_mark()", firstIterRun=O.iter, iterPeriod=a.steps - 1)]
     collider_runs = collider().numAction
-    t0, cpu0 = time.perf_counter(), time.process_time()
+    cpu0 = time.process_time()
     O.run(a.steps, True)
-    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
-    engines = {type(e).__name__: e.execTime * 1e-9 for e in O.engines}
+    cpu = time.process_time() - cpu0
+    if len(marks) != 2:
+        raise RuntimeError(f"expected two time marks, got {len(marks)}")
+    wall = (marks[1] - marks[0]) * a.steps / (a.steps - 1)  # the marks are steps - 1 steps apart
+    engines = {type(e).__name__: e.execTime * 1e-9 for e in O.engines if not isinstance(e, wrapper.PyRunner)}
     with open(a.out, "w") as f:
         json.dump({"law": a.law, "steps": a.steps, "wall_s": wall, "cpu_s": cpu, "steps_per_s": a.steps / wall,
                    "steps_per_cpu_s": a.steps / cpu, "granules": len(O.bodies) - scene.FIRST_GRANULE,

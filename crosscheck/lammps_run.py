@@ -53,9 +53,10 @@ def input_script(network, material: Material, u_p, dt, steps, record_every, skin
     fixed_walls: "region" (every wall a wall/gran/region) or "plane" (the three fixed walls as
     wall/gran xplane/yplane planes, which LAMMPS evaluates faster; the piston, which moves, stays a
     region; the yplane pair gives an atom the force of the nearer wall only, the same physics while
-    no granule touches both, as in a channel at least two big diameters wide). neigh_every: steps between the checks whether the neighbour list needs rebuilding (it is
-    rebuilt when an atom has moved half the skin, so a check every few steps is exact while no atom
-    moves that far between checks: LAMMPS counts "dangerous builds" otherwise). rotations: integrate
+    no granule touches both, as in a channel at least two big diameters wide).
+    neigh_every: steps between the checks whether the neighbour list needs rebuilding (it is rebuilt
+    when an atom has moved half the skin, so a check every few steps is exact while no atom moves
+    that far between checks: LAMMPS counts "dangerous builds" otherwise). rotations: integrate
     the spin (nve/sphere) or not (nve; frictionless contacts exert no torque, so it stays zero).
     enforce_2d: fix enforce2d (z forces and velocities zeroed; here they are zero anyway: every
     centre lies in z = 0). Outputs: piston_force (the piston's per-contact forces, LAMMPS's

@@ -9,6 +9,7 @@ import pytest
 from conftest import run_driver
 
 CASES = ("brake", "hertz_damped", "brake_free_spin", "brake_not_hertzian")
+CONTACTS = ("face", "edge", "corner", "inside", "turned face", "turned inside", "spheres")
 STATE = ("pos", "vel", "ori", "angVel", "force")
 
 
@@ -44,3 +45,10 @@ def test_the_impacts_exercise_what_the_lean_step_skips(results, case):
     assert np.all(spins != 0) == (case in ("hertz_damped", "brake_free_spin"))
     if case == "brake_free_spin":  # frictionless contacts exert no torque: the spin is kept
         assert np.all(spins == 40.0)
+
+
+@pytest.mark.parametrize("contact", CONTACTS)
+def test_normal_geometry_is_yades_scgeom_for_single_contacts(results, contact):
+    lean, yade = results["geometries"]["lean"][contact], results["geometries"]["yade"][contact]
+    assert lean == yade
+    assert lean["penetrationDepth"] > 0 and abs(sum(n * n for n in lean["normal"]) - 1) < 1e-15

@@ -7,7 +7,9 @@ NewtonIntegrator), from the same start; every body's and contact's numbers go to
 Cases: brake (an undamped impact); hertz_damped (the elastic switch with the relaxation's damping,
 gravity, and a spin on granules whose rotations are blocked, which both integrators still turn);
 brake_free_spin (rotation about z free, as the free_rotations option); brake_not_hertzian (the box
-functors' hertzian flag off). tests/test_lean_step.py compares the two steps bitwise.
+functors' hertzian flag off). Also the geometry of single contacts (geometries): a sphere against a
+box, turned or not, near a face, an edge, a corner and with its centre inside, and two spheres.
+tests/test_lean_step.py compares the two steps bitwise.
 """
 
 import json
@@ -75,8 +77,46 @@ def impact(case, step):
             "visited": len(O.interactions), "real": O.interactions.countReal()}
 
 
+#: a sphere (radius 0.01 m) against a box (half-extents 0.05, 0.05, 0.02 m) turned by an angle about
+#: z: centre outside near a face, an edge and a corner, and inside (a granule pushed through a wall)
+BOX_CASES = {"face": ((0.0, 0.059, 0.0), 0.0), "edge": ((0.057, 0.057, 0.0), 0.0),
+             "corner": ((0.055, 0.055, 0.025), 0.0), "inside": ((0.01, 0.045, 0.0), 0.0),
+             "turned face": ((0.0, 0.059, 0.0), 0.3), "turned inside": ((0.03, 0.02, 0.015), 0.7)}
+
+
+def geometries(step):
+    """The ScGeom of each box-sphere case and of two overlapping spheres, after one step."""
+    from yade import Quaternion, Vector3, utils
+    out = {}
+    for name, (centre, angle) in {**BOX_CASES, "spheres": (None, 0.0)}.items():
+        O.reset()
+        O.engines = [wrapper.ForceResetter(),
+                     wrapper.InsertionSortCollider([wrapper.Bo1_Sphere_Aabb(), wrapper.Bo1_Box_Aabb()]),
+                     wrapper.InteractionLoop(geometry_functors(shear=(step == "yade")),
+                                             [wrapper.Ip2_BrakeMat_BrakeMat_BrakePhys()],
+                                             [wrapper.Law2_ScGeom_BrakePhys_Brake()]),
+                     wrapper.NewtonIntegrator(damping=0.0)]  # the collider wants one
+        mat = wrapper.BrakeMat()
+        O.materials.append(mat)
+        if centre is None:
+            O.bodies.append(utils.sphere((0, 0, 0), 0.02, material=mat))
+            O.bodies.append(utils.sphere((0.0299, 0.001, 0.0005), 0.01, material=mat))
+        else:
+            box = utils.box((0, 0, 0), (0.05, 0.05, 0.02), material=mat, fixed=True)
+            box.state.ori = Quaternion(Vector3(0, 0, 1), angle)
+            O.bodies.append(box)
+            O.bodies.append(utils.sphere(centre, 0.01, material=mat))
+        O.dt = 1e-9
+        O.step()
+        g = O.interactions[0, 1].geom
+        out[name] = {"normal": list(g.normal), "penetrationDepth": g.penetrationDepth,
+                     "contactPoint": list(g.contactPoint), "radii": [g.refR1, g.refR2]}
+    return out
+
+
 def main(out):
     results = {case: {step: impact(case, step) for step in ("lean", "yade")} for case in CASES}
+    results["geometries"] = {step: geometries(step) for step in ("lean", "yade")}
     with open(out, "w") as f:
         json.dump(results, f)
 
