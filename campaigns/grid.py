@@ -236,8 +236,9 @@ def _is_literal(text: str) -> bool:
         return False
 
 
-#: Estimated cost of a state not yet built, before any state of the campaign has been timed (s).
-STATE_COST_GUESS = 60.0
+#: Estimated cost of a state not yet built, before any state of the campaign has been timed (s):
+#: about what a full-channel state costs (hydrostatic jam, elastic 6-9 s, the Brake switch 3-7 s).
+STATE_COST_GUESS = 10.0
 
 
 def _locked(lock: Path) -> bool:

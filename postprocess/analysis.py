@@ -156,7 +156,8 @@ def analyse(directory) -> dict:
            "free_rotations": bool(run.params["impact"].get("free_rotations", False)),
            "width": run.width, "length": float(run.params["state"]["channel"]["length"]),
            "kn_max": summary.get("kn_max"), "critical_dt_min": summary.get("critical_dt_min"),
-           "critical_dt_pair": summary.get("critical_dt_pair"), "dt_ratio_max": summary.get("dt_ratio_max")}
+           "critical_dt_pair": summary.get("critical_dt_pair"), "dt_ratio_max": summary.get("dt_ratio_max"),
+           "v_rest_max": summary.get("v_rest_max")}
     if summary["status"] in UNUSABLE:  # its numbers mean nothing: none is reported
         return row
     row.update({"yielded_fraction": summary["yielded_fraction_at_impact"],

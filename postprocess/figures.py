@@ -340,6 +340,8 @@ def fig11_momentum_balance(ens, out_dir):
                 ax.set_ylabel("(p_dyn - P0) / (rho_0 v u_p)")
             if j == 1:
                 per_up_legend(ax, ens, quantity)
+            if i == 0:
+                ax.set_xlabel("")  # the columns share x: one label, under the lower row
     fig.suptitle("momentum balance behind the front; points of one u_p spread slightly along x", fontsize=9)
     return save(fig, out_dir, "fig11_momentum_balance")
 

@@ -1,4 +1,4 @@
-"""Campaigns: the grid, its make rules and yade-batch table, and a two-run campaign end to end
+"""Campaigns: the grid, its make rules and yade-batch table, and a two-packing ensemble end to end
 (the `smoke` fixture, tests/conftest.py; SLURM: tests/test_slurm.py)."""
 
 import fcntl
@@ -111,7 +111,7 @@ def test_batch_table_lists_every_run_with_quoted_strings():
     header, *rows = text.strip().splitlines()
     names = header.split()
     assert names[0] == "description" and {"P0", "u_p", "law", "dt", "seed"} <= set(names)
-    assert len(rows) == 2
+    assert len(rows) == 4
     values = dict(zip(names, rows[0].split()))
     assert values["law"] == "'brake'" and float(values["P0"]) == 100e3  # readParamsFromTable eval()s them
     assert values["free_rotations"] == "False"  # a bare boolean, not the (true) string 'False'
@@ -131,15 +131,17 @@ def test_a_run_is_done_only_when_its_recorded_request_is_the_campaigns(tmp_path)
     options or by other code in the same directory was taken as the campaign's."""
     campaign = load("smoke")
     runs = tmp_path / "runs"
-    done, other = campaign.runs
+    done, other = campaign.runs[:2]  # seed 3's two runs; seed 4's two are not started
     fake_run(runs, done)
     fake_run(runs, other, request={**other.request(), "code": "0123456789abcdef"})
     phony = next(line for line in make_rules(campaign, tmp_path / "build", runs).splitlines()
                  if line.startswith(".PHONY:")).split()[1:]
-    assert phony == [f"$(WORK)/runs/{other.key}/summary.json".replace("=", "$(E)")]
+    # every run not done is phony (make asks run.py, which judges the request): `other` among them
+    assert phony == [f"$(WORK)/runs/{run.key}/summary.json".replace("=", "$(E)")
+                     for run in campaign.runs if run is not done]
     pr = progress(campaign, runs, jobs=3, states_dir=tmp_path / "states")
-    assert (pr["done"], pr["left"], pr["states_left"], pr["jobs"], pr["running"]) == (1, 1, 1, 3, [])
-    assert pr["eta_s"] == pytest.approx((10.0 + STATE_COST_GUESS) / 3)  # the state to jam counts
+    assert (pr["done"], pr["left"], pr["states_left"], pr["jobs"], pr["running"]) == (1, 3, 2, 3, [])
+    assert pr["eta_s"] == pytest.approx((3 * 10.0 + 2 * STATE_COST_GUESS) / 3)  # the states to jam count
     with open(runs / other.key / ".lock", "w") as lock:  # run.py holds it while it works
         fcntl.flock(lock, fcntl.LOCK_EX)
         pr = progress(campaign, runs, jobs=3, states_dir=tmp_path / "states")
@@ -153,31 +155,44 @@ def test_progress_from_the_command_line(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "campaigns.grid", "progress", "smoke", "--line", "--jobs", "2"],
                           cwd=ROOT, capture_output=True, text=True, env={**os.environ, "SHOCK_WORKDIR": str(tmp_path)})
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.startswith("campaign smoke: 1/2 runs done, 0 running, 1 left, 1 states to jam; "
-                                  f"about {(30 + STATE_COST_GUESS) / 2 / 60:.1f} min to go on 2 jobs")
+    assert proc.stdout.startswith("campaign smoke: 1/4 runs done, 0 running, 3 left, 2 states to jam; "
+                                  f"about {(3 * 30 + 2 * STATE_COST_GUESS) / 2 / 60:.1f} min to go on 2 jobs")
 
 
-def test_two_run_campaign_gives_summary_figures_and_report(smoke):
+def test_two_packing_ensemble_gives_summary_ensemble_figures_and_report(smoke):
     work, proc = smoke
     results = work / "results" / "smoke"
     table = pd.read_csv(results / "summary.csv")
-    assert len(table) == 2 and set(table.u_p) == {5.0, 20.0}
+    assert len(table) == 4 and set(table.u_p) == {5.0, 20.0} and set(table.seed) == {3, 4}
     assert (table.status == "ok").all()
     assert (table.v_s > 50).all() and (table.v_s_err < 0.1 * table.v_s).all()
     assert ((table.dEp_over_W > 0) & (table.dEp_over_W < 1)).all()
-    assert table.dynamic_pressure.iloc[1] > table.dynamic_pressure.iloc[0] > 0  # stronger piston, more pressure
+    for _, pair in table.groupby("seed"):  # stronger piston, more pressure, in each packing
+        assert pair.sort_values("u_p").dynamic_pressure.is_monotonic_increasing
     assert (table.c_max > table.c_sound).all()
+    # the ensemble: one row per u_p, the two packings' mean, spread and n, from the per-run rows
+    ens = pd.read_csv(results / "ensemble.csv").sort_values("u_p")
+    assert list(ens.u_p) == [5.0, 20.0] and (ens.n_usable == 2).all() and (ens.n_asked == 2).all()
+    assert not ens.incomplete.any()
+    for (_, point), (_, members) in zip(ens.iterrows(), table.sort_values("u_p").groupby("u_p")):
+        for q in ("v_s", "dEp_over_W", "dynamic_pressure", "P0"):
+            assert point[f"{q}_mean"] == pytest.approx(members[q].mean(), rel=1e-12)
+            assert point[f"{q}_std"] == pytest.approx(members[q].std(ddof=1), rel=1e-9)
+            assert point[f"{q}_sem"] == pytest.approx(members[q].std(ddof=1) / 2**0.5, rel=1e-9)
+            assert point[f"{q}_n"] == 2
+        # two packings are two different states: their front speeds differ, their spread is real
+        assert 0 < point["v_s_std"] < 0.1 * point["v_s_mean"]
     figures = sorted(p.name for p in results.glob("fig*.png"))
     assert len(figures) == 11 and all((results / f).stat().st_size > 10_000 for f in figures)
     report = (results / "report.md").read_text()
     assert "fig07_speed_elastoplastic.png" in report and "| brake |" in report
-    assert "2/2 runs done" in proc.stdout
+    assert "4/4 runs done" in proc.stdout
 
 
 def test_campaign_resumes_only_what_is_unfinished(smoke):
     work, _ = smoke
     runs = sorted((work / "runs").glob("*/summary.json"))
-    kept, removed = runs
+    kept, removed = runs[:2]
     stamp = kept.stat().st_mtime
     removed.unlink()
     proc = subprocess.run(["make", "--no-print-directory", "campaign", "CAMPAIGN=smoke", f"WORK={work}"],

@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 
 from conftest import DRIVERS, ROOT, YADE
+from yade_scripts.params import JamParams
+from yade_scripts import rules
 from yade_scripts.rules import EXIT_CODES
 
 SMALL = ["--n_granules", "275", "--length", "0.8", "--width", "0.4", "--seed", "3"]
@@ -63,7 +65,7 @@ def test_jammed_state_carries_P0_at_rest_near_hydrostatic(impacts, law):
     assert final["P0"] == pytest.approx(P0, rel=0.03)
     if law == "brake":  # yielded contacts relax a little under the fixed walls after the switch
         assert -0.001 < report["brake"]["P0_drop_at_switch"] < 0.03
-    assert final["KE"] <= 1e-8
+    assert final["KE"] <= JamParams.ke_max
     # each wall pair was jammed to P0 on its own (pressure control): YADE measures it at rest
     assert report["minimisation"]["method"] == "hydrostatic"
     assert report["elastic"]["sigma_xx"] == pytest.approx(P0, rel=0.005)
@@ -181,6 +183,19 @@ def test_bad_input_is_refused_with_a_clear_error(impacts, workdir, tmp_path, arg
     assert message in proc.stderr
     if states is tmp_path:
         assert not (tmp_path / "states").exists()  # refused before any work
+
+
+def test_a_state_not_at_rest_for_the_piston_is_refused(impacts, workdir):
+    """A state's own motion read as the front: at 1e-8 J a Brake state's fastest granules (1e-5 m/s)
+    passed the lowest threshold of a 0.001 m/s piston before any wave came. At u_p = 1e-9 m/s the
+    threshold (6e-12 m/s) is below any relaxed state's residual speed: refused, with no summary."""
+    v_rest = impacts["brake"]["summary"]["v_rest_max"]
+    assert 0 < v_rest < rules.rest_speed_limit(0.001)  # the campaigns' weakest piston is served
+    proc = run(["--law", "brake", "--P0", P0, "--u_p", 1e-9, "--dt", 2e-6, "--record_interval", 2e-5], workdir,
+               check=False)
+    assert proc.returncode == 1 and "is not at rest for u_p = 1e-09 m/s" in proc.stderr, proc.stderr[-2000:]
+    assert "JamParams.ke_max" in proc.stderr
+    assert not list((workdir / "runs").glob("*u_p=1e-09mps*/summary.json"))
 
 
 def yade_batch(tmp_path, header, line):

@@ -32,7 +32,7 @@ LENGTH, GRANULES, RECORD, FAR = 4.0, 1375, 3e-5, 0.2  # m, -, s, m
 X_FROM, X_TO = 0.1 * LENGTH, LENGTH - FAR
 DX = LENGTH / 80  # bin width
 WIDTH = 0.03  # m, of the smooth (logistic) front
-NOISE = 1e-5  # m/s: v_rms left after jamming (KE <= 1e-8 J over 1375 granules of 0.1-0.29 kg)
+NOISE = 1e-5  # m/s: v_rms of a state at KE = 1e-8 J (1375 granules of 0.1-0.29 kg), 300x today's rest
 REALISATIONS = 150  # for the scatter of the estimates
 #: (u_p, v_s) typical of the study, and the two front shapes.
 CASES = [(u_p, v_s, shape) for u_p, v_s in [(0.8, 390.0), (10.0, 600.0), (70.0, 930.0)]

@@ -201,12 +201,12 @@ def slurm_smoke(cluster, tmp_path_factory):
 
 def test_the_smoke_campaign_on_slurm_gives_the_local_campaigns_numbers(slurm_smoke, smoke):
     work, jobs, states = slurm_smoke
-    assert [j["what"].split()[0] for j in jobs] == ["jam", "jam", "runs", "summary,"]
+    assert [j["what"].split()[0] for j in jobs] == ["jam", "jam", "runs", "runs", "summary,"]
     assert jobs[1]["after"] == f"aftercorr:{jobs[0]['id']}"  # the Brake state after its elastic state
     assert set(states.values()) == {"COMPLETED"}, states
     local = pd.read_csv(smoke[0] / "results" / "smoke" / "summary.csv")
     remote = pd.read_csv(work / "results" / "smoke" / "summary.csv")
-    assert len(remote) == 2 and list(remote.columns) == list(local.columns)
+    assert len(remote) == 4 and list(remote.columns) == list(local.columns)
     # every number but the wall time, exactly: each run is deterministic on one thread
     pd.testing.assert_frame_equal(remote.drop(columns="wall_time_s"), local.drop(columns="wall_time_s"),
                                   check_exact=True)
@@ -227,14 +227,15 @@ def test_a_resubmission_after_all_ran_submits_only_the_postprocessing(cluster, s
 
 
 def test_a_failed_jam_cancels_its_own_runs_only(cluster, slurm_smoke, tmp_path):
-    """Two packings: seed 3's states are the smoke campaign's (done), so its runs start at once;
+    """Two packings: seed 3's states are copied from the smoke campaign (done), so its runs start at once;
     seed 4's elastic state is blocked by a file where its directory goes, so its jam fails: its
     Brake jam and its runs must be cancelled, not left pending, and seed 3's runs must finish."""
     spec = campaign_file(tmp_path, "broken", seeds=(3, 4))
     campaign = load(spec)
     work = tmp_path / "work"
     smoke_states = slurm_smoke[0] / "states"
-    for key in {slurm.packing_of(r.jam).key for r in campaign.runs} | set(campaign.states):
+    seed3 = [r.jam for r in campaign.runs if r.jam.channel.seed == 3]
+    for key in {slurm.packing_of(jam).key for jam in seed3} | {jam.key for jam in seed3}:
         if (smoke_states / key).exists():
             shutil.copytree(smoke_states / key, work / "states" / key)
     broken = slurm.packing_of(next(r.jam for r in campaign.runs if r.jam.channel.seed == 4))

@@ -145,6 +145,14 @@ def run(state_dir, params: ImpactParams, out_dir, request: dict, log=print):
     manifest = load_state(state_dir)
     law = manifest["params"]["law"]
     brake_law().elastic = (law == "hertz")
+    v_rest = float(np.sqrt(np.max(np.sum(scene.granule_arrays().vel ** 2, axis=1))))
+    if v_rest > rules.rest_speed_limit(params.u_p):
+        raise ValueError(
+            f"the state {Path(state_dir).name} is not at rest for u_p = {params.u_p:g} m/s: a granule moves at "
+            f"{v_rest:.3g} m/s, above {1 / rules.REST_MARGIN:g} of the run's lowest front threshold "
+            f"({rules.lowest_threshold(params.u_p):.3g} m/s), so the state's own motion would read as the "
+            f"front; relax the state further (JamParams.ke_max, {manifest['params']['ke_max']:g} J) or "
+            f"use a stronger piston")
     dt_crit = scene.critical_time_step()
     if params.dt >= dt_crit:
         raise ValueError(f"unstable time step: dt = {params.dt:g} s is above the critical step "
@@ -245,6 +253,7 @@ def run(state_dir, params: ImpactParams, out_dir, request: dict, log=print):
                "recorder_share": recorder.seconds / wall if wall > 0 else None,
                "W": last["W"], "balance_error": recorder.balance_error(last),
                "E_p": last["E_p"], "n_new": last["n_new"], "max_overlap_ratio": last["max_overlap_ratio"],
+               "v_rest_max": v_rest,  # the fastest granule of the state, before the piston moved
                "dt_safety": params.dt_safety, "dt_mean": last["t"] / last["step"] if last["step"] else None,
                # the stability record: the critical step of the contacts (at impact, smallest over the
                # run), the stiffest contact and 2 sqrt(m_min / k_max) from it, the largest dt / dt_c

@@ -2,7 +2,7 @@
 
 Runs inside YADE. Steps: random fill; compression (top and left walls inward) to P0 by energy
 minimisation of the elastic packing (yade_scripts/packing.py); in YADE, damped relaxation under the
-elastic law until the kinetic energy is at most 1e-8 J and P0 measured from the wall forces; for the
+elastic law until the kinetic energy is at most JamParams.ke_max (1e-13 J) and P0 measured from the wall forces; for the
 elastoplastic law, the switch to Brake and a second relaxation, starting from the cached elastic
 state of the same packing (built first if missing), so one jam serves both laws. The state is saved atomically with a
 manifest of its parameters and code version; a state whose manifest does not match, or whose file

@@ -4,7 +4,7 @@ The same energy as packing.HertzEnergy (U = sum 2/5 k d^(5/2) over granule pairs
 contacts, flat walls with R* = R), with a cell list for the candidate pairs and a limited-memory BFGS
 wholly in compiled code: a jammed state needs tens of minimisations of 2,750 unknowns, and scipy's
 L-BFGS-B spends about 1 ms per iteration outside the energy, numpy's energy another 1.3 ms; here an
-iteration costs about 0.15 ms (benchmarks/jamming.py). Single-threaded and without fast-math, so the
+evaluation of the energy and its gradient costs about 0.11 ms (benchmarks/jamming.py, docs/jamming.md). Single-threaded and without fast-math, so the
 same inputs give the same state bit for bit.
 """
 

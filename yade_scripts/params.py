@@ -27,7 +27,9 @@ class JamParams:
     P0: float  # Pa
     law: str = "brake"
     channel: Channel = DEFAULT_CHANNEL
-    ke_max: float = 1e-8  # J, kinetic energy at rest
+    # J, kinetic energy at rest: at 1e-8 J a Brake state kept granules at 1e-5 m/s, above the lowest
+    # threshold of a 0.001 m/s piston (6.25e-6 m/s); at 1e-13 J the fastest is about 2e-7 m/s
+    ke_max: float = 1e-13
     damping: float = 0.7  # NewtonIntegrator (non-viscous) damping while relaxing
     P_tol: float = 0.02  # relative tolerance on the elastic state's P0 measured in YADE
     method: str = JAM_METHODS[0]  # how the elastic packing is jammed (packing.JAM_METHODS)

@@ -25,6 +25,17 @@ def lowest_threshold(u_p: float) -> float:
     return min(LOWEST_THRESHOLD, LOWEST_THRESHOLD * u_p / LOWEST_THRESHOLD_U_P)
 
 
+#: A state is at rest for a run when no granule moves faster than the run's lowest threshold over
+#: this margin: a faster granule would pass the threshold with no wave near it (the stop rule and
+#: the front fit would read the state's own motion as the front).
+REST_MARGIN = 10
+
+
+def rest_speed_limit(u_p: float) -> float:
+    """The largest granule speed (m/s) a state may carry into a run at piston speed u_p."""
+    return lowest_threshold(u_p) / REST_MARGIN
+
+
 def thresholds(u_p: float) -> list[float]:
     """The lowest threshold and its decades below u_p/2, then u_p/2 (at 70 m/s: 0.005, 0.05, 0.5,
     5, 35 m/s). The lowest one defines v_s and the stop rule."""
