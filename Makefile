@@ -45,7 +45,9 @@ export SHOCK_WORKDIR := $(abspath $(WORK))
 .PHONY: setup deps yade plugin test clean campaign campaign-runs progress batch-table slurm crosscheck benchmark accuracy movie movies
 .DELETE_ON_ERROR:
 
-setup: deps yade plugin bin/yade bin/yade-batch
+# the four small libraries compile side by side (55 s each on one core)
+setup: deps yade
+	@$(MAKE) --no-print-directory -j$(JOBS) plugin bin/yade bin/yade-batch
 
 deps:
 	@setup/install_deps.sh

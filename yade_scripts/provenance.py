@@ -1,6 +1,7 @@
 """Provenance and safe files: code hashes, versions, atomic writes. Plain Python (no YADE needed)."""
 
 import contextlib
+import functools
 import hashlib
 import json
 import os
@@ -27,7 +28,10 @@ PLUGIN_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law
                   "yade_scripts/SphereNewtonIntegrator.cpp", "yade_scripts/SphereNewtonIntegrator.hpp")
 
 
-def sources_hash(paths) -> str:
+@functools.lru_cache(maxsize=None)
+def sources_hash(paths: tuple[str, ...]) -> str:
+    """Hash of the sources as this process first read them (the code it runs): read once, as a
+    campaign's progress asks it for each of its runs (700 reads of 19 files cost 0.4 s a call)."""
     digest = hashlib.sha256()
     for rel in paths:
         digest.update(rel.encode())
