@@ -45,12 +45,12 @@ export SHOCK_WORKDIR := $(abspath $(WORK))
 .PHONY: setup deps yade plugin test clean campaign campaign-runs progress batch-table slurm crosscheck benchmark accuracy movie movies
 .DELETE_ON_ERROR:
 
-# the four small libraries compile side by side (55 s each on one core)
-setup: deps yade
-	@$(MAKE) --no-print-directory -j$(JOBS) plugin bin/yade bin/yade-batch
+# YADE, then the four small libraries side by side (55 s each on one core), in a make of their own
+setup: deps
+	@$(MAKE) --no-print-directory --silent -j$(JOBS) DEPS_CHECKED=1 yade plugin bin/yade bin/yade-batch
 
 deps:
-	@setup/install_deps.sh
+	@$(if $(DEPS_CHECKED),true,setup/install_deps.sh)
 
 yade: $(YADE_STAMP)
 

@@ -30,11 +30,13 @@ def test_a_brake_state_reports_its_contacts_after_the_switch_not_the_elastic_one
     """The Brake rows took the yielded and over-yield fractions and the coordination of the elastic
     state; SPEC section 3 asks for the state the impact starts from."""
     campaign = load("smoke")
-    (key,) = campaign.states
     elastic = {"over_yield_fraction": 0.58, "yielded_fraction": 0.0, "coordination": 3.9}
     brake = {"over_yield_fraction": 0.21, "yielded_fraction": 0.61, "coordination": 3.7}
-    write_state(tmp_path / key, "brake", elastic, brake)
-    row = state_rows(campaign, tmp_path)[key]
+    for key in campaign.states:  # the Brake states of its two packings
+        write_state(tmp_path / key, "brake", elastic, brake)
+    rows = state_rows(campaign, tmp_path)
+    assert set(rows) == set(campaign.states) and len(rows) == 2
+    row = rows[key]
     assert row["state_yielded_fraction"] == 0.61 and row["over_yield_fraction"] == 0.21
     assert row["coordination"] == 3.7
     assert row["elastic_over_yield_fraction"] == 0.58  # the elastic prediction stays beside it
