@@ -96,6 +96,7 @@ bin/yade bin/yade-batch: setup/launcher.sh.in Makefile
 campaign: setup
 	@$(PYTHON) -m campaigns.grid make $(CAMPAIGN) > /dev/null
 	@$(MAKE) --no-print-directory -j$(JOBS) -f Makefile -f $(SHOCK_WORKDIR)/build/campaigns/$(CAMPAIGN).mk campaign-runs
+	@$(PYTHON) -m campaigns.grid progress $(CAMPAIGN) --line --jobs $(JOBS)
 	@$(PYTHON) -m postprocess all $(CAMPAIGN)
 
 .SECONDEXPANSION:

@@ -209,8 +209,21 @@ def make_rules(campaign: Campaign, build: Path, runs_dir: Path | None = None) ->
                   + " ".join(f"{code}) echo '{status.upper()}  {mk(run.key)} (no numbers; log: {log})' ;;"
                              for code, status in codes.items())
                   + f" *) tail -20 '{log}'; echo 'FAILED  {mk(run.key)} (exit '$$rc'; log: {log})'; exit 1 ;; esac",
-                  f"\t@$(PYTHON) -m campaigns.grid progress {campaign.name} --line --jobs $(JOBS)", ""]
+                  progress_recipe(campaign), ""]
     return "\n".join(lines) + "\n"
+
+
+#: Seconds between two progress lines while a campaign runs: a line reads every run's record
+#: (0.6 s of CPU for the paper grid's 700), which after every run took a sixth of the campaign.
+PROGRESS_EVERY_S = 15
+
+
+def progress_recipe(campaign: Campaign) -> str:
+    """The line after a run: the progress, unless one was printed less than PROGRESS_EVERY_S ago
+    (judged in the shell, by a stamp's age, before any Python starts)."""
+    stamp = f"$(WORK)/build/campaigns/{campaign.name}.progress"
+    return (f"\t@if [ -z \"$$(find '{stamp}' -newermt '-{PROGRESS_EVERY_S} seconds' 2>/dev/null)\" ]; then "
+            f"touch '{stamp}'; $(PYTHON) -m campaigns.grid progress {campaign.name} --line --jobs $(JOBS); fi")
 
 
 def batch_table(campaign: Campaign) -> str:
