@@ -107,8 +107,10 @@ class Recorder:
         arrays.update({f"snapshot_{k}": np.concatenate(v) if v else np.zeros(0)
                        for k, v in self.snapshots.items()})
         arrays.update({k: np.asarray(v) for k, v in extra.items()})
+        # stored, not deflated: the frames are float64 positions and velocities that zlib shrinks
+        # by a quarter only (15.9 -> 12.1 MB at 0.8 m/s), in 0.40 s against 0.013 s for this
         with atomic_path(path) as tmp:
-            np.savez_compressed(tmp, **arrays)
+            np.savez(tmp, **arrays)
 
 
 def collision_time(u_p):
