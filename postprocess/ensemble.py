@@ -1,6 +1,6 @@
 """A campaign's seeds as ensembles of packings: per-run rows -> one row per grid point.
 
-    ensemble(summary) -> one row per group_keys value: for every measured numeric quantity q,
+    ensemble(summary) -> one row per GROUP_KEYS value: for every measured numeric quantity q,
     q_mean, q_std (ddof=1), q_sem (= std / sqrt(n)) and q_n (its finite members); beside them
     n_members (rows of the group), n_usable (rows whose status gives numbers), n_asked (seeds the
     campaign asks for at that point) and incomplete (n_usable < n_asked).
@@ -24,8 +24,7 @@ DEFAULT_JAM = "hydrostatic"
 #: The columns that make a grid point: law, target pressure, piston speed, jamming method, and
 #: `point`, the run key without its seed (every other parameter: dt, recording interval, channel,
 #: options), so that a campaign sweeping dt or the channel never averages different settings.
-group_keys = ["law", "P0_target", "u_p", "jam", "point"]
-GROUP_KEYS = group_keys
+GROUP_KEYS = ["law", "P0_target", "u_p", "jam", "point"]
 
 #: Numeric columns that are settings of a run or of its analysis, not measurements: not averaged.
 SETTINGS = {"seed", "dt", "dt_safety", "record_interval", "free_rotations", "width", "length", "v_threshold",
@@ -75,7 +74,7 @@ def measured_columns(summary: pd.DataFrame) -> dict[str, pd.Series]:
     """The measured quantities of a summary, as float columns."""
     out = {}
     for name in summary.columns:
-        if name in group_keys or name in SETTINGS or name == "status":
+        if name in GROUP_KEYS or name in SETTINGS or name == "status":
             continue
         values = as_number(summary[name])
         if values is not None and values.notna().any():
@@ -98,7 +97,7 @@ def statistics(values: pd.DataFrame) -> dict[str, float]:
 
 
 def ensemble(summary: pd.DataFrame) -> pd.DataFrame:
-    """One row per grid point (group_keys) with each measured quantity's mean, std, sem and n over
+    """One row per grid point (GROUP_KEYS) with each measured quantity's mean, std, sem and n over
     its usable members, and the members' bookkeeping (module docstring)."""
     table = with_point_columns(summary)
     usable = usable_mask(table)
@@ -106,11 +105,11 @@ def ensemble(summary: pd.DataFrame) -> pd.DataFrame:
     # an unusable member's numbers never enter a mean, even if a row carried some
     measured = measured.where(usable, np.nan)
     rows = []
-    for keys, group in table.groupby(group_keys, sort=True, dropna=False):
+    for keys, group in table.groupby(GROUP_KEYS, sort=True, dropna=False):
         n_members = len(group)
         n_usable = int(usable[group.index].sum())
         asked = group["n_asked"].max() if "n_asked" in group and group["n_asked"].notna().any() else n_members
-        row = dict(zip(group_keys, keys))
+        row = dict(zip(GROUP_KEYS, keys))
         row.update(n_members=n_members, n_usable=n_usable, n_asked=int(asked),
                    incomplete=bool(n_usable < asked),
                    statuses=", ".join(f"{s} x{c}" for s, c in group["status"].value_counts().items())
@@ -121,7 +120,7 @@ def ensemble(summary: pd.DataFrame) -> pd.DataFrame:
             row["failed_members"] = "; ".join(group.loc[~usable[group.index], "key"])
         row.update(statistics(measured.loc[group.index]))
         rows.append(row)
-    columns = list(rows[0]) if rows else group_keys + ["n_members", "n_usable", "n_asked", "incomplete"]
+    columns = list(rows[0]) if rows else GROUP_KEYS + ["n_members", "n_usable", "n_asked", "incomplete"]
     return pd.DataFrame(rows, columns=columns)
 
 

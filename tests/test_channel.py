@@ -13,8 +13,7 @@ import pytest
 
 from conftest import DRIVERS, ROOT, YADE
 from yade_scripts.params import JamParams
-from yade_scripts import rules
-from yade_scripts.rules import EXIT_CODES
+from yade_scripts.rules import EXIT_CODES, rest_speed_limit
 
 SMALL = ["--n_granules", "275", "--length", "0.8", "--width", "0.4", "--seed", "3"]
 P0 = 100e3
@@ -190,7 +189,7 @@ def test_a_state_not_at_rest_for_the_piston_is_refused(impacts, workdir):
     passed the lowest threshold of a 0.001 m/s piston before any wave came. At u_p = 1e-9 m/s the
     threshold (6e-12 m/s) is below any relaxed state's residual speed: refused, with no summary."""
     v_rest = impacts["brake"]["summary"]["v_rest_max"]
-    assert 0 < v_rest < rules.rest_speed_limit(0.001)  # the campaigns' weakest piston is served
+    assert 0 < v_rest < rest_speed_limit(0.001)  # the campaigns' weakest piston is served
     proc = run(["--law", "brake", "--P0", P0, "--u_p", 1e-9, "--dt", 2e-6, "--record_interval", 2e-5], workdir,
                check=False)
     assert proc.returncode == 1 and "is not at rest for u_p = 1e-09 m/s" in proc.stderr, proc.stderr[-2000:]

@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from postprocess.analysis import analyse
-from postprocess.ensemble import ensemble, group_keys, point_of, state_ensemble
+from postprocess.ensemble import ensemble, GROUP_KEYS, point_of, state_ensemble
 from postprocess.momentum import momentum_ratio, packing_density, with_momentum_ratios
 from postprocess.scaling import prefactor, speed_scalings
 from postprocess.summarise import channel_size, per_run_checks
@@ -116,7 +116,7 @@ def test_grid_points_are_the_run_without_its_seed():
     table = pd.concat([frame([500.0, 520.0]), frame([300.0]).assign(u_p=0.8, key=KEY.format(law="brake", seed=1, u_p=0.8)),
                        frame([600.0]).assign(jam="isotropic")], ignore_index=True)
     ens = ensemble(table)
-    assert set(group_keys) >= {"law", "P0_target", "u_p", "jam"}
+    assert set(GROUP_KEYS) >= {"law", "P0_target", "u_p", "jam"}
     assert len(ens) == 3
     hydro = ens[(ens.u_p == 70) & (ens.jam == "hydrostatic")].iloc[0]
     assert hydro.v_s_mean == 510.0 and hydro.n_members == 2
