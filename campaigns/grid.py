@@ -59,7 +59,7 @@ class Run:
         return self.impact.key(self.jam.key)
 
     def args(self) -> list[str]:
-        """Command-line arguments of yade_scripts/run.py for this run."""
+        """Command-line arguments of yade_scripts/run.py for this run (group_args: for several)."""
         ch = dataclasses.asdict(self.jam.channel)
         values = {"P0": self.jam.P0, "law": self.jam.law, "jam": self.jam.method, **ch,
                   **{k: getattr(self.impact, k) for k in ("u_p", *IMPACT_OPTIONS)}}
@@ -70,11 +70,31 @@ class Run:
         return run_request(self.jam, self.impact)
 
 
+def group_args(runs: list[Run]) -> list[str]:
+    """run.py's arguments for runs of one state: each option once if the runs share its value,
+    else once per run (u_p always per run)."""
+    per_run = [run.args() for run in runs]
+    out = []
+    for i in range(0, len(per_run[0]), 2):
+        name, values = per_run[0][i], [args[i + 1] for args in per_run]
+        out += [name, *(values if name == "--u_p" or len(set(values)) > 1 else values[:1])]
+    return out
+
+
 @dataclass(frozen=True)
 class Campaign:
     name: str
     description: str
     runs: tuple[Run, ...]
+
+    @property
+    def groups(self) -> dict[str, list[Run]]:
+        """The runs of each state, made by one process (a process's start and exit cost about
+        what an impact does), keyed by state."""
+        out: dict[str, list[Run]] = {}
+        for run in self.runs:
+            out.setdefault(run.state_key, []).append(run)
+        return out
 
     @property
     def states(self) -> dict[str, Run]:
@@ -170,10 +190,12 @@ def write_requests(campaign: Campaign, build: Path) -> Path:
 
 
 def make_rules(campaign: Campaign, build: Path, runs_dir: Path | None = None) -> str:
-    """A Makefile fragment: one target per run, each after its jammed state and its request. A run
+    """A Makefile fragment: one target per run, each after its jammed state and its request, the
+    runs of a group (Campaign.groups) made together by one grouped rule, one YADE process. A run
     that is not done by content (its recorded request differs from the campaign's: made by hand
-    with other options, by other code, or interrupted) is phony, so make reruns it whatever the
-    file times say. Each job's output goes to a log beside the run's request, named on failure."""
+    with other options, by other code, or interrupted) is phony, so make reruns its group whatever
+    the file times say (run.py reuses the group's finished runs). Each job's output goes to a log
+    beside the requests, named on failure."""
     write_requests(campaign, build)
     runs_dir = runs_dir or WORK / "runs"
     logs = f"$(WORK)/build/campaigns/{campaign.name}"
@@ -200,15 +222,18 @@ def make_rules(campaign: Campaign, build: Path, runs_dir: Path | None = None) ->
                   f"\t@$(YADE) -n -j1 -x yade_scripts/run.py --jam_only {' '.join(run.args())} "
                   f"--states $(WORK)/states > '{log}' 2>&1 || {{ tail -20 '{log}'; echo 'FAILED  jam {mk(key)} (log: {log})'; exit 1; }}",
                   f"\t@echo 'jammed  {mk(key)}'", ""]
-    codes = {code: status for status, code in EXIT_CODES.items() if code}  # a run that failed still counts as done
-    for run in campaign.runs:
-        log = mk(f"{logs}/{run.key}.log")
-        lines += [target(run) + mk(f": $(WORK)/states/{run.state_key}/manifest.json {logs}/{run.key}.json"),
-                  f"\t@$(YADE) -n -j1 -x yade_scripts/run.py {' '.join(run.args())} --states $(WORK)/states "
-                  f"--runs $(WORK)/runs > '{log}' 2>&1; rc=$$?; case $$rc in 0) ;; "
-                  + " ".join(f"{code}) echo '{status.upper()}  {mk(run.key)} (no numbers; log: {log})' ;;"
-                             for code, status in codes.items())
-                  + f" *) tail -20 '{log}'; echo 'FAILED  {mk(run.key)} (exit '$$rc'; log: {log})'; exit 1 ;; esac",
+    # a run without numbers still counts as done: its line (run.py prints "UNSTABLE  <key>") is shown
+    codes = {code: status for status, code in EXIT_CODES.items() if code}
+    no_numbers = "|".join(status.upper() for status in codes.values())
+    for key, group in campaign.groups.items():
+        log = mk(f"{logs}/{key}.log")
+        requests = " ".join(mk(f"{logs}/{run.key}.json") for run in group)
+        lines += [" ".join(target(run) for run in group) + " &: "
+                  + mk(f"$(WORK)/states/{group[0].state_key}/manifest.json ") + requests,
+                  f"\t@$(YADE) -n -j1 -x yade_scripts/run.py {' '.join(group_args(group))} --states $(WORK)/states "
+                  f"--runs $(WORK)/runs > '{log}' 2>&1; rc=$$?; case $$rc in 0|{'|'.join(map(str, codes))}) "
+                  f"awk -v path='{log}' '/^({no_numbers})  / {{ print $$0 \" (no numbers; log: \" path \")\" }}' '{log}' ;; "
+                  f"*) tail -20 '{log}'; echo 'FAILED  {mk(key)} (exit '$$rc'; log: {log})'; exit 1 ;; esac",
                   progress_recipe(campaign), ""]
     return "\n".join(lines) + "\n"
 

@@ -8,11 +8,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
-from campaigns.grid import (STATE_COST_GUESS, CampaignError, batch_table, load, make_rules, progress,
-                            progress_line)
+from campaigns.grid import (STATE_COST_GUESS, CampaignError, batch_table, group_args, load, make_rules,
+                            progress, progress_line)
 from conftest import ROOT
 from yade_scripts.params import ImpactParams
 
@@ -26,6 +27,23 @@ def test_default_and_paper_grids():
     # one jammed state per (P0, law, seed) serves every u_p
     assert {r.state_key for r in paper.runs if r.jam.P0 == 102e3 and r.jam.law == "brake" and r.jam.channel.seed == 1} == {
         "P0=102kPa~law=brake~seed=1~N=1375~W=0.4m~L=4m~jam=hydrostatic"}
+    # one process per state makes its impacts, whatever their steps: 70 of 10 u_p, 18 of 3
+    assert {len(g) for g in paper.groups.values()} == {10} and len(paper.groups) == 70
+    assert {len(g) for g in default.groups.values()} == {3} and len(default.groups) == 18
+
+
+def test_one_process_makes_every_run_of_a_state_each_with_its_options(tmp_path):
+    spec = tmp_path / "steps.toml"
+    spec.write_text('P0 = [100e3]\nu_p = [5.0, 20.0]\nlaw = ["brake"]\nseed = [3]\ndt = [1e-7, 2e-7]\n')
+    campaign = load(spec)
+    assert len(campaign.runs) == 4 and list(campaign.groups) == list(campaign.states)
+    (group,) = campaign.groups.values()
+    args = group_args(group)
+    assert args[args.index("--u_p") + 1:args.index("--dt")] == ["5.0", "5.0", "20.0", "20.0"]
+    assert args[args.index("--dt") + 1:args.index("--dt_safety")] == ["1e-07", "2e-07", "1e-07", "2e-07"]
+    assert args[args.index("--dt_safety") + 1:args.index("--record_interval")] == ["0.0"]  # shared: once
+    rule = next(line for line in make_rules(campaign, tmp_path / "build", tmp_path / "runs").splitlines() if " &: " in line)
+    assert rule.split(" &: ")[0].split() == [f"$(WORK)/runs/{r.key}/summary.json".replace("=", "$(E)") for r in group]
 
 
 def test_bad_grid_values_are_refused(tmp_path):
@@ -206,7 +224,7 @@ def test_campaign_resumes_only_what_is_unfinished(smoke):
 def test_a_failing_run_keeps_its_output_and_names_its_log(tmp_path):
     """A failing run's output went to /dev/null and the message pointed to a log that may not exist."""
     spec = tmp_path / "failing.toml"
-    spec.write_text('P0 = [100e3]\nu_p = [5.0]\nlaw = ["brake"]\nseed = [3]\ndt = 2e-4\nrecord_interval = 2e-4\n'
+    spec.write_text('P0 = [100e3]\nu_p = [5.0]\nlaw = ["brake"]\nseed = [3]\ndt = [2e-4, 3e-4]\nrecord_interval = 3e-4\n'
                     '[channel]\nwidth = 0.4\nlength = 0.8\nn_granules = 275\n')
     env = {**os.environ, "MAKEFLAGS": "", "SHOCK_WORKDIR": str(tmp_path)}
     subprocess.run([sys.executable, "-m", "campaigns.grid", "make", str(spec)], cwd=ROOT, env=env, check=True,
@@ -219,4 +237,28 @@ def test_a_failing_run_keeps_its_output_and_names_its_log(tmp_path):
     (line,) = [l for l in proc.stdout.splitlines() if l.startswith("FAILED")]
     log = Path(line.split("log: ")[1].rstrip(")"))
     assert "(exit 1;" in line and log.exists()
-    assert "unstable time step" in log.read_text()  # the run's own message, kept
+    text = log.read_text()
+    assert "unstable time step" in text  # the run's own message, kept
+    # both impacts of the state were tried, each with its own step, each named with its message
+    assert [l.split("(")[1].split(")")[0] for l in text.splitlines() if l.startswith("run: bad input (")] == [
+        r.key for r in load(spec).runs]
+
+
+def test_an_impact_made_second_in_its_process_is_the_impact_made_alone(smoke, tmp_path):
+    """A process makes every impact of a state in turn: the second must not inherit anything of
+    the first (engines, the law's history, the recorder), so alone it gives the same numbers to the bit."""
+    work, _ = smoke
+    second = load("smoke").groups
+    run = next(iter(second.values()))[1]
+    proc = subprocess.run([str(ROOT / "bin" / "yade"), "-n", "-j1", "-x", "yade_scripts/run.py", *run.args(),
+                           "--states", str(work / "states"), "--runs", str(tmp_path)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "run: reusing" not in proc.stdout  # made again, from the same state
+    grouped, alone = np.load(work / "runs" / run.key / "series.npz"), np.load(tmp_path / run.key / "series.npz")
+    assert grouped.files == alone.files and len(alone["t"]) > 10
+    differ = [k for k in alone.files if not np.array_equal(grouped[k], alone[k])]
+    assert differ == []
+    timing = {"wall_time_s", "steps_per_s", "recorder_share", "save_s"}
+    a, b = (json.loads((d / run.key / "summary.json").read_text()) for d in (work / "runs", tmp_path))
+    assert {k: v for k, v in a.items() if k not in timing} == {k: v for k, v in b.items() if k not in timing}

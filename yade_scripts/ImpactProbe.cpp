@@ -67,32 +67,38 @@ namespace {
 		return (uint64_t(uint32_t(a)) << 32) | uint32_t(b);
 	}
 	// a sphere's radius, infinite for any other shape (a wall)
-	Real radiusOf(const Scene* sc, Body::id_t id)
+	Real radiusOf(const Body* b)
 	{
-		const auto sphere = dynamic_cast<const Sphere*>(Body::byId(id, const_cast<Scene*>(sc))->shape.get());
+		const auto sphere = dynamic_cast<const Sphere*>(b->shape.get());
 		return sphere ? sphere->radius : std::numeric_limits<Real>::infinity();
 	}
 }
 
 void ImpactProbe::markContacts()
 {
+	const Scene* sc = Omega::instance().getScene().get();
 	marked.clear();
-	for (const auto& I : *Omega::instance().getScene()->interactions)
+	for (const auto& I : *sc->interactions)
 		if (I->isReal()) marked.insert(pairKey(I->getId1(), I->getId2()));
+	radii.assign(sc->bodies->size(), 0);
+	for (const auto& b : *sc->bodies)
+		if (b) radii[b->id] = radiusOf(b.get());
 }
 
 boost::python::dict ImpactProbe::contactCounts(Real overlapFraction) const
 {
-	const Scene* sc = Omega::instance().getScene().get();
-	long         n = 0, fresh = 0;
-	Real         ratio = 0;
+	Scene* sc = Omega::instance().getScene().get();
+	long   n = 0, fresh = 0;
+	Real   ratio = 0;
+	// the radii of markContacts (the bodies of a run do not change), else looked up
+	const auto radius = [&](Body::id_t id) { return size_t(id) < radii.size() ? radii[id] : radiusOf(Body::byId(id, sc).get()); };
 	for (const auto& I : *sc->interactions) {
 		if (!I->isReal()) continue;
 		const auto geom = dynamic_cast<const ScGeom*>(I->geom.get());
 		if (!geom) continue;
 		++n;
 		if (!marked.count(pairKey(I->getId1(), I->getId2()))) ++fresh;
-		const Real r1 = radiusOf(sc, I->getId1()), r2 = radiusOf(sc, I->getId2());
+		const Real r1 = radius(I->getId1()), r2 = radius(I->getId2());
 		const Real diameter = (std::isinf(r1) || std::isinf(r2)) ? 2 * math::min(r1, r2) : r1 + r2;
 		ratio = math::max(ratio, geom->penetrationDepth / (overlapFraction * diameter));
 	}
@@ -103,36 +109,30 @@ boost::python::dict ImpactProbe::contactCounts(Real overlapFraction) const
 	return out;
 }
 
-boost::python::dict ImpactProbe::granuleArrays(Body::id_t first) const
+boost::python::object ImpactProbe::granuleData(Body::id_t first) const
 {
-	namespace py = boost::python;
-	py::list x, y, vx, vy, fx, fy, mass, radius;
-	Scene*   sc = Omega::instance().getScene().get();
+	Scene* sc = Omega::instance().getScene().get();
 	sc->forces.sync();
+	std::vector<std::pair<const Body*, Real>> spheres; // the granule and its radius
 	for (const auto& b : *sc->bodies) {
 		if (!b || b->id < first) continue;
-		const auto sphere = dynamic_cast<const Sphere*>(b->shape.get());
-		if (!sphere) continue;
-		const Vector3r& f = sc->forces.getForce(b->id);
-		x.append(b->state->pos[0]);
-		y.append(b->state->pos[1]);
-		vx.append(b->state->vel[0]);
-		vy.append(b->state->vel[1]);
-		fx.append(f[0]);
-		fy.append(f[1]);
-		mass.append(b->state->mass);
-		radius.append(sphere->radius);
+		if (const auto sphere = dynamic_cast<const Sphere*>(b->shape.get())) spheres.emplace_back(b.get(), sphere->radius);
 	}
-	py::dict out;
-	out["x"]      = x;
-	out["y"]      = y;
-	out["vx"]     = vx;
-	out["vy"]     = vy;
-	out["fx"]     = fx;
-	out["fy"]     = fy;
-	out["mass"]   = mass;
-	out["radius"] = radius;
-	return out;
+	// rows of n doubles, written in one pass and handed to Python as one bytes object: a record
+	// reads it with numpy.frombuffer, where Python lists of floats cost a millisecond
+	const size_t        n = spheres.size();
+	std::vector<double> rows(8 * n);
+	for (size_t i = 0; i < n; ++i) {
+		const Body*     b = spheres[i].first;
+		const Vector3r& f = sc->forces.getForce(b->id);
+		const double    values[8]
+		        = { double(b->state->pos[0]), double(b->state->pos[1]), double(b->state->vel[0]), double(b->state->vel[1]),
+		            double(f[0]),             double(f[1]),             double(b->state->mass),   double(spheres[i].second) };
+		for (size_t row = 0; row < 8; ++row)
+			rows[row * n + i] = values[row];
+	}
+	PyObject* bytes = PyBytes_FromStringAndSize(reinterpret_cast<const char*>(rows.data()), Py_ssize_t(rows.size() * sizeof(double)));
+	return boost::python::object(boost::python::handle<>(bytes));
 }
 
 } // namespace yade

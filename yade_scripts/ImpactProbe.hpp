@@ -14,7 +14,7 @@ class ImpactProbe : public GlobalEngine {
 public:
 	void                action() override;
 	void                checkStability();
-	boost::python::dict granuleArrays(Body::id_t first) const;
+	boost::python::object granuleData(Body::id_t first) const;
 	void                resetStability();
 	void                markContacts();
 	boost::python::dict contactCounts(Real overlapFraction) const;
@@ -29,7 +29,7 @@ public:
 		((Real,maxDtRatio,0,Attr::readonly,"Largest $\\Delta t/\\Delta t_c$ seen since the last reset; above 1 the integration is unstable."))
 		,
 		/*ctor*/,
-		.def("granuleArrays",&ImpactProbe::granuleArrays,(boost::python::arg("first")=0),"Positions, velocities, forces of the last step's contacts, masses and radii of the spheres with id >= first, as a dict of lists x, y, vx, vy, fx, fy, mass, radius.")
+		.def("granuleData",&ImpactProbe::granuleData,(boost::python::arg("first")=0),"The spheres with id >= first as one ``bytes`` object of 8 rows of $n$ doubles: x, y, vx, vy, fx, fy (the force of the last step's contacts), mass, radius. ``numpy.frombuffer(probe.granuleData()).reshape(8, -1)`` reads it without a copy.")
 		.def("resetStability",&ImpactProbe::resetStability,"Forget the stability record (minCriticalDt, knMax, maxDtRatio).")
 		.def("checkStability",&ImpactProbe::checkStability,"Find the critical step of the contacts now (what the engine does every stabilityPeriod steps).")
 		.def("markContacts",&ImpactProbe::markContacts,"Remember the pairs in contact now (the moment of impact), for :yref:`contactCounts<ImpactProbe.contactCounts>`.")
@@ -40,6 +40,7 @@ public:
 private:
 	std::vector<Vector3r>           stiffness; // per body, diagonal of the contact stiffness matrix
 	std::unordered_set<uint64_t>    marked;    // pairs in contact at markContacts, as id1 * 2^32 + id2
+	std::vector<Real>               radii;     // per id at markContacts: a sphere's radius, infinite for a wall
 	struct Previous {
 		Vector3r force = Vector3r::Zero(), vel = Vector3r::Zero();
 		Real     dt    = 0;

@@ -242,7 +242,10 @@ def run(state_dir, params: ImpactParams, out_dir, request: dict, log=print):
     probe.checkStability()
     critical_dt_at_impact = probe.criticalDt
     probe.resetStability()
-    run_checked(max_steps)
+    try:
+        run_checked(max_steps)
+    finally:  # the recorder's frames go with the run, not with the next run of the process
+        del builtins._impact_check
     reason, status = outcome["reason"] or f"time limit t_max = {params.t_max:g} s", outcome["status"]
     if status != "ok":
         log(f"impact: STOPPED ({status}), {reason}")

@@ -1,14 +1,20 @@
-"""One run of the study: jam (or reuse the cached state), then the impact. Runs inside YADE.
+"""Runs of the study: jam (or reuse the cached state), then the impact. Runs inside YADE.
 
     bin/yade -n -x yade_scripts/run.py --P0 102e3 --u_p 10 --law brake [options]
+    bin/yade -n -x yade_scripts/run.py --P0 102e3 --u_p 0.8 10 70 --dt 5e-6 2e-6 2e-6   (three impacts)
     bin/yade-batch table.txt yade_scripts/run.py      (one run per line: columns named as the options)
 
-Writes runs/<key>/ (params.json, series.npz, log.txt, summary.json) and prints the summary line.
+Writes runs/<key>/ (params.json, series.npz, log.txt, summary.json) and prints the summary line,
+for each u_p in turn, each impact from the state as saved; every impact option (dt, record_interval,
+...) takes one value for all or one per u_p. Campaigns make the impacts of a state in one process:
+YADE's start and exit cost about a second, what an impact at the chosen steps costs.
 A run is locked while it runs: a second process asking for the same run waits for the first, then
 reuses its result if it is done with the same request (parameters and code), as a state is reused.
 Exit status (yade_scripts/rules.py): 0 a result (status ok, or beyond-law: stopped where an overlap
 passed the law's range, analysed and flagged), 1 bad input, 3 unstable, 4 blown-up (these two give
-no numbers).
+no numbers, and print a line "UNSTABLE  <key>" or "BLOWN-UP  <key>"). With several u_p: 1 if any
+run had bad input (the others are still made), else the status of the first run without numbers,
+else 0.
 """
 
 import argparse
@@ -31,20 +37,41 @@ DEFAULTS = dict(P0=102e3, u_p=10.0, law=JamParams.law, jam=JamParams.method, **d
                 states="states", runs="runs", jam_only=False)
 
 
+#: The options of an impact: each takes one value for every impact of the state, or one per u_p.
+PER_IMPACT = ("u_p", *IMPACT_OPTIONS)
+
+
 def parse(argv):
-    if os.environ.get("YADE_BATCH"):  # yade-batch: parameters from the table line
+    if os.environ.get("YADE_BATCH"):  # yade-batch: parameters from the table line, one impact
         from yade import utils
         utils.readParamsFromTable(noTableOk=False, **DEFAULTS)
         from yade.params import table
-        return argparse.Namespace(**{k: getattr(table, k) for k in DEFAULTS})
+        values = {k: getattr(table, k) for k in DEFAULTS}
+        return argparse.Namespace(**{**values, **{k: [values[k]] for k in PER_IMPACT}})
     p = argparse.ArgumentParser(prog="yade_scripts/run.py", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     for name, default in DEFAULTS.items():
-        if isinstance(default, bool):  # --flag, or --flag True/False as campaigns write it
+        kind = _boolean if isinstance(default, bool) else type(default)
+        if name in PER_IMPACT:  # a list; a flag alone (--free_rotations) is [True]
+            p.add_argument(f"--{name}", type=kind, nargs="*" if kind is _boolean else "+", default=[default])
+        elif kind is _boolean:  # --flag, or --flag True/False
             p.add_argument(f"--{name}", type=_boolean, nargs="?", const=True, default=default)
         else:
-            p.add_argument(f"--{name}", type=type(default), default=default)
-    return p.parse_args(argv)
+            p.add_argument(f"--{name}", type=kind, default=default)
+    a = p.parse_args(argv)
+    for name in PER_IMPACT:
+        setattr(a, name, getattr(a, name) or [True])
+    return a
+
+
+def impacts(a) -> list[ImpactParams]:
+    """One ImpactParams per u_p, each option's value its own or the one given for all."""
+    n = len(a.u_p)
+    for name in IMPACT_OPTIONS:
+        if len(getattr(a, name)) not in (1, n):
+            raise ValueError(f"--{name} takes one value, or one per u_p ({n}); got {len(getattr(a, name))}")
+    return [ImpactParams(**{k: getattr(a, k)[i if len(getattr(a, k)) == n else 0] for k in PER_IMPACT})
+            for i in range(n)]
 
 
 def _boolean(text):
@@ -60,16 +87,23 @@ def main(argv):
     try:
         channel = pk.Channel(**{f.name: getattr(a, f.name) for f in dataclasses.fields(pk.Channel)})
         jam_params = JamParams(P0=a.P0, law=a.law, channel=channel, method=a.jam)
-        impact_params = None if a.jam_only else ImpactParams(
-            u_p=a.u_p, **{k: getattr(a, k) for k in IMPACT_OPTIONS})
+        wanted = [] if a.jam_only else impacts(a)
     except ValueError as error:  # before any work
         print(f"run: bad input: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     state = jammed_state(jam_params, a.states)
-    if impact_params is None:
+    if not wanted:
         print(json.dumps(json.loads((state / "manifest.json").read_text())["report"], default=float))
         return 0
-    out = Path(a.runs) / impact_params.key(jam_params.key)
+    codes = [impact_once(state, jam_params, params, Path(a.runs)) for params in wanted]
+    if EXIT_BAD_INPUT in codes:
+        return EXIT_BAD_INPUT
+    return next((code for code in codes if code), 0)
+
+
+def impact_once(state, jam_params, impact_params, runs) -> int:
+    """One impact into runs/<key>/, or the finished one reused; returns its exit status."""
+    out = runs / impact_params.key(jam_params.key)
     out.mkdir(parents=True, exist_ok=True)
     request = run_request(jam_params, impact_params)
     # one writer per run directory: a second process waits, then reuses a finished run
@@ -91,11 +125,12 @@ def main(argv):
                 try:
                     summary = run(state, impact_params, out, request, log)
                 except ValueError as error:
-                    print(f"run: bad input: {error}", file=sys.stderr)
+                    print(f"run: bad input ({out.name}): {error}", file=sys.stderr, flush=True)
                     return EXIT_BAD_INPUT
     if summary["status"] in UNUSABLE:
         print(f"run: stopped early ({summary['status']}, no numbers): {summary['stop_reason']}", file=sys.stderr)
-    print("summary: " + json.dumps(summary, default=float))
+        print(f"{summary['status'].upper()}  {out.name}")
+    print("summary: " + json.dumps(summary, default=float), flush=True)
     return EXIT_CODES[summary["status"]]
 
 

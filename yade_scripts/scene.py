@@ -54,7 +54,7 @@ def newton():
     raise LookupError("the scene has no NewtonIntegrator")
 
 
-_READER = wrapper.ImpactProbe()  # not an engine of the scene: only its granuleArrays is used
+_READER = wrapper.ImpactProbe()  # not an engine of the scene: only its granuleData is used
 
 
 class Granules(NamedTuple):
@@ -66,11 +66,11 @@ class Granules(NamedTuple):
 
 
 def granule_arrays() -> Granules:
-    """The granules' state, read in one C++ pass (ImpactProbe.granuleArrays) rather than a Python
-    loop over bodies."""
-    a = _READER.granuleArrays(FIRST_GRANULE)
-    return Granules(np.column_stack([a["x"], a["y"]]), np.column_stack([a["vx"], a["vy"]]),
-                    np.column_stack([a["fx"], a["fy"]]), np.asarray(a["mass"]), np.asarray(a["radius"]))
+    """The granules' state, read in one C++ pass into one buffer (ImpactProbe.granuleData) rather
+    than by a Python loop over bodies; each array its own writable, contiguous copy."""
+    rows = np.frombuffer(_READER.granuleData(FIRST_GRANULE)).reshape(8, -1)
+    return Granules(np.ascontiguousarray(rows[0:2].T), np.ascontiguousarray(rows[2:4].T),
+                    np.ascontiguousarray(rows[4:6].T), rows[6].copy(), rows[7].copy())
 
 
 def wall_faces():
