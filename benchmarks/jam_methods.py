@@ -4,12 +4,15 @@ coordination and yielded fraction, and for each (law, P0, u_p) v_s, Delta E_p/W 
 pressure: the mean and standard error of each method, their difference in units of the combined
 standard error z = (hydrostatic - isotropic) / sqrt(sem_h^2 + sem_i^2), and whether |z| <= 2.
 A new method reaches other minima, so its states can only be judged this way.
-Writes results/jam_methods/comparison.{csv,md}.
+Writes results/NAME/comparison.{csv,md}.
 
     make campaign CAMPAIGN=jam_methods && python3 -m benchmarks.jam_methods
+    make campaign CAMPAIGN=jam_replication && python3 -m benchmarks.jam_methods --campaign jam_replication
 """
 
 from __future__ import annotations
+
+import argparse
 
 import numpy as np
 import pandas as pd
@@ -61,12 +64,15 @@ def markdown(table: pd.DataFrame, by: list[str]) -> str:
     return "\n".join(lines)
 
 
-def main():
-    campaign = load("jam_methods")
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python3 -m benchmarks.jam_methods", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--campaign", default="jam_methods", help="a campaign sweeping jam over both methods")
+    campaign = load(p.parse_args(argv).campaign)
     table = ensemble(summarise(campaign))
     states = compare(table[table.u_p == table.u_p.min()], ["law", "P0_target"], STATE_QUANTITIES)
     runs = compare(table, ["law", "P0_target", "u_p"], RUN_QUANTITIES)
-    out = WORK / "results" / "jam_methods"
+    out = WORK / "results" / campaign.name
     atomic_write_text(out / "comparison.csv", pd.concat([states, runs]).to_csv(index=False))
     both = pd.concat([states, runs])
     text = (f"# The hydrostatic and isotropic jamming methods, as ensembles\n\n"
