@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from postprocess.powerlaw import PowerLaw, power_law_fit
+from postprocess.ensemble import usable_mask, with_point_columns
+from postprocess.powerlaw import PowerLaw, paired_power_law_fit, power_law_fit
 
 AGREE, DISAGREE, CANNOT = "agree", "disagree", "cannot test"
 #: Standard errors that make "consistent with".
@@ -98,8 +99,13 @@ def ratio(a: Measured, b: Measured) -> Measured:
     return Measured(r, abs(r) * rel if has_sem else math.nan, min(a.n, b.n), a.fit_error or b.fit_error)
 
 
+#: An exponent that equals its target to this is consistent with it whatever its error: a paired
+#: fit of exact power laws has no spread, and its exponent carries only the fits' round-off.
+ROUND_OFF = 1e-12
+
+
 def fit_consistent(fit: PowerLaw, target: float) -> bool:
-    return abs(fit.exponent - target) <= SIGMAS * fit.stderr
+    return abs(fit.exponent - target) <= SIGMAS * fit.stderr + ROUND_OFF
 
 
 def fitted(fit: PowerLaw, what: str) -> PowerLaw:
@@ -117,7 +123,7 @@ class Evidence:
         usable = ensemble.sort_values("n_usable", ascending=False) if "n_usable" in ensemble else ensemble
         # a campaign sweeping dt or the channel has several points per (law, P0, u_p): the best-filled one
         self.ens = usable.drop_duplicates(["law", "P0_target", "u_p"]).sort_values(["law", "u_p", "P0_target"])
-        self.summary = summary
+        self.summary = with_point_columns(summary)  # `point` ties a run to its ensemble point
         self.states_dir = Path(states_dir) if states_dir is not None else None
 
     def speeds(self, law: str) -> list[float]:
@@ -150,10 +156,24 @@ class Evidence:
         return Measured(mean, sem, int(n) if np.isfinite(n) else 0)
 
     def p0_fit(self, law: str, u_p: float, quantity: str) -> PowerLaw:
-        rows = self.at(law, u_p, quantity)
-        P0 = rows["P0_mean"] if "P0_mean" in rows else rows["P0_target"]
-        return fitted(power_law_fit(P0, rows[f"{quantity}_mean"], rows.get(f"{quantity}_sem")),
-                      f"{law} {quantity} over P0 at {u_p:g} m/s")
+        return self.fit_over(self.at(law, u_p, quantity), "P0", quantity, f"{law} {quantity} over P0 at {u_p:g} m/s")
+
+    def fit_over(self, points: pd.DataFrame, x: str, quantity: str, what: str) -> PowerLaw:
+        """quantity ~ x^b over the ensemble's points (x: "P0" or "u_p"): paired over the packings
+        measured at every point when two are (powerlaw.paired_power_law_fit: one packing serves every
+        u_p, and a hydrostatic fill keeps its network across P0), else fitted to the points' means
+        with their standard errors."""
+        grid = "P0_target" if x == "P0" else "u_p"
+        runs = self.summary
+        if {"point", "seed", quantity, x}.issubset(runs.columns) and "point" in points:
+            runs = runs[runs["point"].isin(points["point"]) & usable_mask(runs)]
+            fit = paired_power_law_fit(runs[x], runs[quantity], runs["seed"], runs[grid])
+        else:
+            fit = PowerLaw(np.nan, np.nan, 0, False)
+        if not np.isfinite(fit.exponent):
+            X = points["P0_mean"] if x == "P0" and "P0_mean" in points else points[grid]
+            fit = power_law_fit(X, points[f"{quantity}_mean"], points.get(f"{quantity}_sem"))
+        return fitted(fit, what)
 
     def per_pressure(self, law: str, u_p: float, quantity: str) -> dict[float, Measured]:
         return {float(r["P0_target"]): self.value(r, quantity) for _, r in self.at(law, u_p, quantity).iterrows()}
@@ -301,8 +321,8 @@ def weakest_below_study(law: str):
 def f7_strong_scaling(ev: Evidence):
     fits = {}
     for P0, rows in ev.ens[(ev.ens["law"] == "hertz") & (ev.ens["u_p"] > 4.0)].groupby("P0_target"):
-        fits[float(P0)] = fitted(power_law_fit(rows["u_p"], rows["v_s_mean"], rows.get("v_s_sem")),
-                                 f"Hertz v_s over u_p > 4 m/s at {kpa(P0)}")
+        rows = rows[np.isfinite(rows["v_s_mean"].astype(float))]
+        fits[float(P0)] = ev.fit_over(rows, "u_p", "v_s", f"Hertz v_s over u_p > 4 m/s at {kpa(P0)}")
     if not fits:
         raise Missing("no Hertz runs above 4 m/s")
     ok = all(fit_consistent(f, 0.2) for f in fits.values())

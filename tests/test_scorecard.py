@@ -4,6 +4,7 @@ import numpy as np
 import pandas as pd
 
 from postprocess.ensemble import ensemble
+from postprocess.powerlaw import power_law_fit
 from postprocess.scorecard import (AGREE, CANNOT, DISAGREE, FINDINGS, Evidence, Measured, reaches, scorecard,
                                    write_findings)
 
@@ -11,16 +12,17 @@ PRESSURES = [25e3, 102e3, 350e3]
 SEEDS = [1, 2, 3]
 
 
-def synthetic_summary(weak_exponent=1 / 6, weak_p_dyn_factor=10.0):
+def synthetic_summary(weak_exponent=1 / 6, weak_p_dyn_factor=10.0, seed_spread=0.004):
     """Both laws at 0.8 and 70 m/s, three pressures, three packings. Hertz at 0.8 m/s: v_s =
-    300 (P0 / 100 kPa)^weak_exponent m/s with a +-0.4% seed spread; p_dyn = weak_p_dyn_factor P0 at
+    300 (P0 / 100 kPa)^weak_exponent m/s with a +-seed_spread offset per packing, the same at every
+    P0 (as a hydrostatic fill keeps its network across P0); p_dyn = weak_p_dyn_factor P0 at
     0.8 m/s and 2 MPa at every P0 at 70 m/s; hydrostatic states (sigma_yy/sigma_xx = 1)."""
     rows = []
     for law in ("hertz", "brake"):
         for P0 in PRESSURES:
             for seed in SEEDS:
                 state = f"P0={P0 / 1e3:g}kPa~law={law}~seed={seed}"
-                noise = 1 + 0.004 * (seed - 2)
+                noise = 1 + seed_spread * (seed - 2)
                 for u_p in (0.8, 70.0):
                     weak = u_p == 0.8
                     v_s = (300 * (P0 / 1e5) ** weak_exponent if weak else 900.0) * noise
@@ -98,3 +100,18 @@ def test_write_findings(tmp_path):
     text = write_findings(tmp_path).read_text()
     assert text.count("\n| F") == len(FINDINGS)
     assert "**disagree**" in text and "| cannot test |" in text and "| agree |" in text
+
+
+def test_p0_exponents_are_paired_over_packings():
+    """Each packing's offset, common to its pressures, hides an exponent of 0.15 from a fit to the
+    ensemble's means (their errors take the offsets); paired over the packings it is told from 1/6."""
+    summary = synthetic_summary(weak_exponent=0.15, seed_spread=0.05)
+    weak = find(verdicts(summary), "F6", "Elastic weak shocks")
+    assert weak.verdict == DISAGREE and "0.150 ± 0.000 (9 points, paired over 3 packings)" in weak.ours
+    ens = ensemble(summary)
+    rows = ens[(ens.law == "hertz") & (ens.u_p == 0.8)].sort_values("P0_target")
+    means = power_law_fit(rows.P0_mean, rows.v_s_mean, rows.v_s_sem)
+    assert abs(means.exponent - 1 / 6) < 2 * means.stderr  # the means alone could not tell
+    # without seeds in the summary (one packing per point, or an old summary) the means are fitted
+    fallback = Evidence(ens, summary.drop(columns="seed")).p0_fit("hertz", 0.8, "v_s")
+    assert fallback.packings == 0 and (fallback.exponent, fallback.stderr) == (means.exponent, means.stderr)
