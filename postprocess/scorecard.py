@@ -175,6 +175,27 @@ class Evidence:
             fit = power_law_fit(X, points[f"{quantity}_mean"], points.get(f"{quantity}_sem"))
         return fitted(fit, what)
 
+    def paired_ratio(self, a: tuple[str, float, str], b: tuple[str, float, str], P0: float) -> Measured:
+        """a / b at P0, a and b each (law, u_p, quantity): the mean over packings of each packing's
+        own ratio, with its standard error, when two packings measured both (a Brake state starts
+        from the elastic state of its packing, one state serves every u_p: a and b share each
+        packing's offset, which a ratio of means would count twice); else the ratio of the means,
+        their errors taken as independent."""
+        points = [self.at(law, u_p, q) for law, u_p, q in (a, b)]
+        points = [rows[np.isclose(rows["P0_target"].astype(float), P0)] for rows in points]
+        if any(rows.empty for rows in points):
+            raise Missing(f"no point at {kpa(P0)} for {a} or {b}")
+        runs = self.summary[usable_mask(self.summary)] if "seed" in self.summary else None
+        if runs is not None:
+            by_seed = [runs[runs["point"].isin(rows["point"])].set_index("seed")[q]
+                       for rows, (_, _, q) in zip(points, (a, b)) if q in runs]
+            if len(by_seed) == 2 and by_seed[0].index.is_unique and by_seed[1].index.is_unique:
+                each = (by_seed[0] / by_seed[1]).dropna()
+                each = each[np.isfinite(each)]
+                if len(each) >= 2:
+                    return Measured(float(each.mean()), float(each.std(ddof=1) / math.sqrt(len(each))), len(each))
+        return ratio(self.value(points[0].iloc[0], a[2]), self.value(points[1].iloc[0], b[2]))
+
     def per_pressure(self, law: str, u_p: float, quantity: str) -> dict[float, Measured]:
         return {float(r["P0_target"]): self.value(r, quantity) for _, r in self.at(law, u_p, quantity).iterrows()}
 
@@ -375,7 +396,7 @@ def law_ratio_at(u_p_of, tolerance_words: str, region):
                 lacking.append(f"{u_p:g}")
                 continue
             for P0 in sorted(set(brake) & set(hertz)):
-                r = ratio(brake[P0], hertz[P0])
+                r = ev.paired_ratio(("brake", u_p, "v_s"), ("hertz", u_p, "v_s"), P0)
                 ratios[(u_p, P0)] = r
                 ok &= reaches(r, *region)
         if not ratios:
@@ -416,7 +437,8 @@ def f9_small_dependence(ev: Evidence):
 def rise_70_150(law: str, study: float, words: str):
     def check(ev: Evidence):
         fast, slow = ev.per_pressure(law, FASTEST, "v_s"), ev.per_pressure(law, STRONG, "v_s")
-        ratios = {P0: ratio(fast[P0], slow[P0]) for P0 in sorted(set(fast) & set(slow))}
+        ratios = {P0: ev.paired_ratio((law, FASTEST, "v_s"), (law, STRONG, "v_s"), P0)
+                  for P0 in sorted(set(fast) & set(slow))}
         if not ratios:
             raise Missing(f"no pressure with {law} front speeds at both {STRONG:g} and {FASTEST:g} m/s")
         # the mean over pressures, with the larger of its scatter's sem and the pressures' own errors
@@ -436,7 +458,8 @@ def f10_bound(ev: Evidence):
     rows = ev.at("brake", FASTEST, "v_s")
     if "c_max_mean" not in rows:
         raise Missing("the summary has no K_max bound (c_max)")
-    ratios = {float(r["P0_target"]): ratio(ev.value(r, "v_s"), ev.value(r, "c_max")) for _, r in rows.iterrows()}
+    ratios = {P0: ev.paired_ratio(("brake", FASTEST, "v_s"), ("brake", FASTEST, "c_max"), P0)
+              for P0 in rows["P0_target"].astype(float)}
     ok = all(reaches(r, 1 - CLOSE, 1 + CLOSE) for r in ratios.values())
     return (f"v_s(150) / c(K_max): {listing(ratios)}", AGREE if ok else DISAGREE,
             f"the 150 m/s front is {'' if ok else 'not '}within {CLOSE:.0%} of the Liao-Chan K_max bound at "
@@ -446,7 +469,8 @@ def f10_bound(ev: Evidence):
 def f11_overestimates(ev: Evidence):
     u_p = ev.weakest("brake")
     rows = ev.at("brake", u_p, "v_s")
-    ratios = {float(r["P0_target"]): ratio(ev.value(r, "c_sound"), ev.value(r, "v_s")) for _, r in rows.iterrows()}
+    ratios = {P0: ev.paired_ratio(("brake", u_p, "c_sound"), ("brake", u_p, "v_s"), P0)
+              for P0 in rows["P0_target"].astype(float)}
     ok = all(r.mean - SIGMAS * r.err > 1 for r in ratios.values())
     return (f"c_sound / v_s at {u_p:g} m/s: {listing(ratios)}", AGREE if ok else DISAGREE,
             f"the sound-speed prediction {'exceeds' if ok else 'does not exceed'} the front speed at the campaign's "

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from postprocess.ensemble import ensemble
 from postprocess.powerlaw import power_law_fit
@@ -115,3 +116,16 @@ def test_p0_exponents_are_paired_over_packings():
     # without seeds in the summary (one packing per point, or an old summary) the means are fitted
     fallback = Evidence(ens, summary.drop(columns="seed")).p0_fit("hertz", 0.8, "v_s")
     assert fallback.packings == 0 and (fallback.exponent, fallback.stderr) == (means.exponent, means.stderr)
+
+
+def test_ratios_of_two_laws_are_paired_over_packings():
+    """A Brake state starts from the elastic state of its packing: v_s(Brake) / v_s(Hertz) is each
+    packing's own ratio, averaged, and the packings' common offsets drop out of it."""
+    summary = synthetic_summary(seed_spread=0.05)
+    brake = summary.law == "brake"
+    summary.loc[brake, "v_s"] *= 0.96
+    ens = ensemble(summary)
+    paired = Evidence(ens, summary).paired_ratio(("brake", 0.8, "v_s"), ("hertz", 0.8, "v_s"), 102e3)
+    assert paired.mean == pytest.approx(0.96, rel=1e-12) and paired.sem < 1e-12 and paired.n == 3
+    means = Evidence(ens, summary.drop(columns="seed")).paired_ratio(("brake", 0.8, "v_s"), ("hertz", 0.8, "v_s"), 102e3)
+    assert means.mean == pytest.approx(0.96, rel=1e-12) and means.sem > 0.03  # the offsets, counted twice
