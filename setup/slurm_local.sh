@@ -102,8 +102,10 @@ $node NodeAddr=127.0.0.1 State=UNKNOWN
 PartitionName=local Nodes=$host Default=YES MaxTime=INFINITE State=UP
 EOF
     export SLURM_CONF=$conf
-    /usr/sbin/slurmctld -c  # -c: a fresh state, no jobs from an earlier cluster in DIR
-    /usr/sbin/slurmd -N "$host"
+    # -c: a fresh state, no jobs from an earlier cluster in DIR; a daemon that cannot start (slurmd
+    # without a cgroup file system, say) is named with the end of its log
+    /usr/sbin/slurmctld -c || { stop; die "slurmctld did not start: $(tail -n 3 "$dir/slurmctld.log" 2>/dev/null)"; }
+    /usr/sbin/slurmd -N "$host" || { stop; die "slurmd did not start: $(tail -n 3 "$dir/slurmd.log" 2>/dev/null)"; }
     for _ in $(seq 100); do
         state=$(sinfo -h -n "$host" -o %T 2>/dev/null || true)
         [ "$state" = idle ] && { echo "export SLURM_CONF=$conf"; return 0; }
