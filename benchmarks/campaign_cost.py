@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from benchmarks.accuracy import at_time
-from campaigns.grid import Run, group_args, load
+from campaigns.grid import Run, by_state, group_args, load
 from postprocess.analysis import UNUSABLE, RunData, analyse
 from yade_scripts.provenance import ROOT, WORK, atomic_write_text
 from yade_scripts.rules import EXIT_CODES
@@ -33,10 +33,6 @@ STUDY = dict(dt=1e-7, dt_safety=0.0, record_interval=1e-5)
 def execute(runs: list[Run], runs_dir, states_dir, jobs: int, jam_only=False) -> float:
     """Run them `jobs` processes at a time, one process per state as make campaign does; returns
     the wall time (s)."""
-    groups: dict[str, list[Run]] = {}
-    for run in runs:
-        groups.setdefault(run.state_key, []).append(run)
-
     def one(group: list[Run]):
         cmd = [str(ROOT / "bin" / "yade"), "-n", "-j1", "-x", "yade_scripts/run.py", *group_args(group),
                "--states", str(states_dir), "--runs", str(runs_dir)] + (["--jam_only"] if jam_only else [])
@@ -45,7 +41,7 @@ def execute(runs: list[Run], runs_dir, states_dir, jobs: int, jam_only=False) ->
             raise RuntimeError(f"{group[0].state_key}: yade_scripts/run.py exited {rc}")
     t0 = time.perf_counter()
     with ThreadPoolExecutor(jobs) as pool:
-        list(pool.map(one, groups.values()))
+        list(pool.map(one, by_state(runs).values()))
     return time.perf_counter() - t0
 
 

@@ -81,6 +81,14 @@ def group_args(runs: list[Run]) -> list[str]:
     return out
 
 
+def by_state(runs) -> dict[str, list[Run]]:
+    """Runs grouped by their jammed state, in the order the states first appear."""
+    out: dict[str, list[Run]] = {}
+    for run in runs:
+        out.setdefault(run.state_key, []).append(run)
+    return out
+
+
 @dataclass(frozen=True)
 class Campaign:
     name: str
@@ -91,10 +99,7 @@ class Campaign:
     def groups(self) -> dict[str, list[Run]]:
         """The runs of each state, made by one process (a process's start and exit cost about
         what an impact does), keyed by state."""
-        out: dict[str, list[Run]] = {}
-        for run in self.runs:
-            out.setdefault(run.state_key, []).append(run)
-        return out
+        return by_state(self.runs)
 
     @property
     def states(self) -> dict[str, Run]:
