@@ -124,6 +124,7 @@ class Evidence:
         # a campaign sweeping dt or the channel has several points per (law, P0, u_p): the best-filled one
         self.ens = usable.drop_duplicates(["law", "P0_target", "u_p"]).sort_values(["law", "u_p", "P0_target"])
         self.summary = with_point_columns(summary)  # `point` ties a run to its ensemble point
+        self.usable = self.summary[usable_mask(self.summary)]
         self.states_dir = Path(states_dir) if states_dir is not None else None
 
     def speeds(self, law: str) -> list[float]:
@@ -158,22 +159,26 @@ class Evidence:
     def p0_fit(self, law: str, u_p: float, quantity: str) -> PowerLaw:
         return self.fit_over(self.at(law, u_p, quantity), "P0", quantity, f"{law} {quantity} over P0 at {u_p:g} m/s")
 
+    def runs_of(self, points: pd.DataFrame) -> pd.DataFrame | None:
+        """The usable runs of the ensemble's points, by packing (`seed`); None when the summary or
+        the points cannot say which runs those are."""
+        if "seed" not in self.usable or "point" not in points:
+            return None
+        return self.usable[self.usable["point"].isin(points["point"])]
+
     def fit_over(self, points: pd.DataFrame, x: str, quantity: str, what: str) -> PowerLaw:
         """quantity ~ x^b over the ensemble's points (x: "P0" or "u_p"): paired over the packings
         measured at every point when two are (powerlaw.paired_power_law_fit: one packing serves every
         u_p, and a hydrostatic fill keeps its network across P0), else fitted to the points' means
         with their standard errors."""
         grid = "P0_target" if x == "P0" else "u_p"
-        runs = self.summary
-        if {"point", "seed", quantity, x}.issubset(runs.columns) and "point" in points:
-            runs = runs[runs["point"].isin(points["point"]) & usable_mask(runs)]
+        runs = self.runs_of(points)
+        if runs is not None and {quantity, x} <= set(runs.columns):
             fit = paired_power_law_fit(runs[x], runs[quantity], runs["seed"], runs[grid])
-        else:
-            fit = PowerLaw(np.nan, np.nan, 0, False)
-        if not np.isfinite(fit.exponent):
-            X = points["P0_mean"] if x == "P0" and "P0_mean" in points else points[grid]
-            fit = power_law_fit(X, points[f"{quantity}_mean"], points.get(f"{quantity}_sem"))
-        return fitted(fit, what)
+            if np.isfinite(fit.exponent):
+                return fitted(fit, what)
+        X = points["P0_mean"] if x == "P0" and "P0_mean" in points else points[grid]
+        return fitted(power_law_fit(X, points[f"{quantity}_mean"], points.get(f"{quantity}_sem")), what)
 
     def paired_ratio(self, a: tuple[str, float, str], b: tuple[str, float, str], P0: float) -> Measured:
         """a / b at P0, a and b each (law, u_p, quantity): the mean over packings of each packing's
@@ -185,12 +190,11 @@ class Evidence:
         points = [rows[np.isclose(rows["P0_target"].astype(float), P0)] for rows in points]
         if any(rows.empty for rows in points):
             raise Missing(f"no point at {kpa(P0)} for {a} or {b}")
-        runs = self.summary[usable_mask(self.summary)] if "seed" in self.summary else None
-        if runs is not None:
-            by_seed = [runs[runs["point"].isin(rows["point"])].set_index("seed")[q]
-                       for rows, (_, _, q) in zip(points, (a, b)) if q in runs]
-            if len(by_seed) == 2 and by_seed[0].index.is_unique and by_seed[1].index.is_unique:
-                each = (by_seed[0] / by_seed[1]).dropna()
+        runs = [self.runs_of(rows) for rows in points]
+        if all(r is not None and q in r for r, (_, _, q) in zip(runs, (a, b))):
+            top, bottom = (r.set_index("seed")[q] for r, (_, _, q) in zip(runs, (a, b)))
+            if top.index.is_unique and bottom.index.is_unique:
+                each = (top / bottom).dropna()
                 each = each[np.isfinite(each)]
                 if len(each) >= 2:
                     return Measured(float(each.mean()), float(each.std(ddof=1) / math.sqrt(len(each))), len(each))
