@@ -19,6 +19,11 @@ PROBE        := $(PREFIX)/$(YADE_LIBDIR)/brake/libImpactProbe.so
 GEOM         := $(PREFIX)/$(YADE_LIBDIR)/brake/libNormalScGeom.so
 NEWTON       := $(PREFIX)/$(YADE_LIBDIR)/brake/libSphereNewtonIntegrator.so
 DEFAULTS_HPP := $(BUILD)/include/BrakeDefaults.hpp
+# LAMMPS, built with Brake's law (contact_law/lammps/) into the same cache, linked into build/lammps/
+LAMMPS_ROOT  := $(YADE_CACHE)/lammps-20250204
+LAMMPS_STAMP := $(LAMMPS_ROOT)/install/.setup-complete
+LAMMPS_LAW   := $(wildcard contact_law/lammps/*.h contact_law/lammps/*.cpp)
+LMP          := $(BUILD)/lammps/lmp
 PYTEST_ARGS  ?=
 CAMPAIGN     ?= default
 JOBS         ?= $(shell nproc)
@@ -27,12 +32,13 @@ YADE         := $(TOP)/bin/yade
 WORK         ?= $(TOP)
 export SHOCK_WORKDIR := $(abspath $(WORK))
 
-.PHONY: help setup deps yade plugin test clean campaign campaign-runs progress batch-table slurm crosscheck benchmark accuracy movie movies
+.PHONY: help setup deps yade lammps plugin test clean campaign campaign-runs progress batch-table slurm crosscheck benchmark accuracy movie movies
 .DELETE_ON_ERROR:
 
 # YADE, then the four small libraries side by side (55 s each on one core), in a make of their own
 setup: deps
 	@$(MAKE) --no-print-directory --silent -j$(JOBS) DEPS_CHECKED=1 yade plugin bin/yade bin/yade-batch
+	@$(MAKE) --no-print-directory --silent DEPS_CHECKED=1 lammps
 
 deps:
 	@$(if $(DEPS_CHECKED),true,setup/install_deps.sh)
@@ -42,6 +48,15 @@ yade: $(YADE_STAMP)
 # the script itself decides whether the cached build matches its configuration (exits at once if so)
 $(YADE_STAMP): setup/build_yade.sh | deps
 	@setup/build_yade.sh "$(YADE_CACHE)"
+
+lammps: $(LMP)
+
+# the script decides whether the cached build matches its configuration and the law's sources
+$(LAMMPS_STAMP): setup/build_lammps.sh $(LAMMPS_LAW) | deps
+	@setup/build_lammps.sh "$(YADE_CACHE)" "$(TOP)/contact_law/lammps"
+
+$(LMP): $(LAMMPS_STAMP)
+	@mkdir -p $(dir $@) && ln -sfn $(LAMMPS_ROOT)/install/bin/lmp $@
 
 # the overlay prefix is remade when the cached install changes
 $(PREFIX)/.mirrored: $(YADE_STAMP)

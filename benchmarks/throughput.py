@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from crosscheck.lammps_run import LMP, input_script, write_data
+from crosscheck.lammps_run import LMP, input_script, mpirun, write_data, write_history
 from contact_law import Material
 from protocol import study
 from protocol.params import JamParams
@@ -113,21 +113,25 @@ def lammps_script(network, steps, options, energies=False):
                         **options)
 
 
-def lammps(state_dir, steps, options):
-    """(wall, CPU) seconds of `steps` LAMMPS steps of the benchmark's impact, start-up included."""
+def lammps(state_dir, steps, options, ranks=1):
+    """(wall, CPU) seconds of `steps` LAMMPS steps of the benchmark's impact over `ranks` MPI ranks,
+    start-up included; with Brake's law, the state's contact histories handed over."""
     network = dict(np.load(state_dir / "network.npz"))
     with tempfile.TemporaryDirectory() as tmp:
         write_data(network, Path(tmp) / "data.lmp")
+        if options.get("history"):
+            write_history(network, Path(tmp) / "history.txt")
         (Path(tmp) / "in.bench").write_text(lammps_script(network, steps, options))
         before, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
-        subprocess.run([LMP, "-in", "in.bench", "-log", "none", "-screen", "none"], cwd=tmp, check=True)
+        subprocess.run([*mpirun(ranks), str(LMP), "-in", "in.bench", "-log", "none", "-screen", "none"], cwd=tmp,
+                       check=True)
         wall, after = time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN)
         return wall, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
 
 
-def lammps_rates(state_dir, steps, options):
+def lammps_rates(state_dir, steps, options, ranks=1):
     """LAMMPS (steps/s of wall, of CPU time) without its start-up: the difference of two run lengths."""
-    short, long_ = lammps(state_dir, 100, options), lammps(state_dir, 100 + steps, options)
+    short, long_ = lammps(state_dir, 100, options, ranks), lammps(state_dir, 100 + steps, options, ranks)
     return steps / (long_[0] - short[0]), steps / (long_[1] - short[1])
 
 
@@ -161,6 +165,15 @@ def measurements(hertz_state, brake_state, steps):
             wall, cpu = lammps_rates(hertz_state, steps, options)
             return {"steps_per_s": wall, "steps_per_cpu_s": cpu, "engine_s": {}}
         out.append(({"engine": "LAMMPS", "law": f"hertz, {label}", "threads": 1, "input": name}, of_lammps))
+    # Brake's law in LAMMPS at the fastest input, on the Brake state with its contact histories, as
+    # a user would run it instead of the project: 1 and 2 MPI ranks ("threads": the cores it uses)
+    brake_options = {**LAMMPS_INPUTS[BASELINE][1], "law": "brake", "history": True}
+    for ranks in (1, 2):
+        def of_lammps_brake(ranks=ranks):
+            wall, cpu = lammps_rates(brake_state, steps, brake_options, ranks)
+            return {"steps_per_s": wall, "steps_per_cpu_s": cpu, "engine_s": {}}
+        out.append(({"engine": "LAMMPS", "law": "brake, fastest input, MPI ranks", "threads": ranks,
+                     "input": f"brake-{ranks}"}, of_lammps_brake))
 
     def of_yade(st, law, threads, options=()):
         return lambda: yade(st, law, threads, steps, options)
@@ -198,6 +211,13 @@ def table_rows(configs, results):
     return pd.DataFrame(rows)
 
 
+def brake_ratio(table, cores) -> float:
+    """LAMMPS's Brake steps/s over YADE's on `cores` ranks or threads, in this run."""
+    lammps = table[(table.engine == "LAMMPS") & (table["input"] == f"brake-{cores}")].steps_per_s.iloc[0]
+    yade = table[(table.engine == "YADE") & (table.law == "brake") & (table.threads == cores)].steps_per_s.iloc[0]
+    return float(lammps / yade)
+
+
 def markdown(table, a, agree, rec, profiles):
     base = table[table["input"] == BASELINE].iloc[0]
     shares = [c for c in table.columns if c.startswith("share_")]
@@ -220,6 +240,8 @@ def markdown(table, a, agree, rec, profiles):
         lines.append(f"| {r.engine} | {r.law} | {r.threads} | {r.steps_per_s:.0f} | {r.spread:.0%} | "
                      f"{r.steps_per_cpu_s:.0f} | {r.granule_steps_per_s:.3g} | {r.ratio_to_lammps:.2f} | {cpu_ratio} | "
                      f"{visits} | " + " | ".join("" if pd.isna(r[s]) else f"{r[s]:.0%}" for s in shares) + " |")
+    lines += ["", "Brake's law, LAMMPS against YADE on the same state and cores (LAMMPS / YADE, steps/s of wall time): "
+              + ", ".join(f"{n} core(s) {brake_ratio(table, n):.2f}" for n in (1, 2)) + "."]
     lines += ["", f"One record ({rec['contacts']} contacts): {rec['record_s'] * 1e3:.2f} ms = "
               f"{rec['record_s'] / rec['step_s']:.1f} steps; reading every contact's arrays and counting in numpy "
               f"instead: {rec['record_numpy_contacts_s'] * 1e3:.2f} ms = {rec['record_numpy_contacts_s'] / rec['step_s']:.1f} "

@@ -1,10 +1,14 @@
-"""make crosscheck: YADE (the plugin's elastic switch) against LAMMPS and against YADE's own Hertz law.
+"""make crosscheck: YADE against LAMMPS, both laws, and the plugin's elastic law against YADE's own
+Hertz law.
 
-    python3 -m crosscheck [--P0 102e3] [--u_p 0.8 70] [channel options as run.py]
+    python3 -m crosscheck [--law hertz brake] [--P0 102e3 212e3] [--u_p 0.8 10 70] [--dt_study 2]
 
-For each u_p: the YADE Hertz run (reused from runs/ when it exists), the same impact in LAMMPS, and
-their comparison; on the jammed state, the plugin's contact forces against Ip2_FrictMat_FrictMat_
-MindlinPhys. Writes results/crosscheck/comparison.csv, report.md and overlaid plots.
+For each law, P0 and u_p: the YADE run (reused from runs/ when it is done with the same parameters
+and code), the same impact in LAMMPS from the same jammed state (reused when made from that YADE run
+by the same LAMMPS build), and every quantity of the analysis in both. Where a difference is above
+0.1%, the case is run again in both engines with the step halved, --dt_study times, to show whether
+the difference closes as dt falls. Writes results/crosscheck/comparison.csv, dt_study.csv, report.md
+and overlaid plots; on the jammed state, the plugin's contact forces against YADE's Hertz-Mindlin.
 """
 
 import argparse
@@ -12,29 +16,26 @@ import json
 import subprocess
 from pathlib import Path
 
-import matplotlib
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from crosscheck import lammps_run  # noqa: E402
-from crosscheck.compare import compare  # noqa: E402
-from postprocess.run.measures import front_positions  # noqa: E402
-from postprocess.run.records import RunDirectory  # noqa: E402
-from protocol.params import Channel, ImpactParams, JamParams  # noqa: E402
-from protocol.store import ROOT, WORK, atomic_write_text, run_is_done, run_request  # noqa: E402
+from crosscheck import lammps_run
+from crosscheck.compare import ABSOLUTE, compare, compare_quantities
+from crosscheck.report import overlay, write_report
+from protocol.params import Channel, ImpactParams, JamParams
+from protocol.store import ROOT, WORK, atomic_write_text, run_is_done, run_request
 
 YADE = ROOT / "bin" / "yade"
+#: a relative difference above this between the engines calls for the dt study
+DT_STUDY_ABOVE = 1e-3
 
 
 def yade_run(jam: JamParams, impact: ImpactParams, work: Path) -> Path:
-    """The YADE Hertz run of (jam, impact): reused only when it is done with the same parameters and
+    """The YADE run of (jam, impact): reused only when it is done with the same parameters and
     code (the campaigns' rule), run otherwise."""
     directory = work / "runs" / impact.key(jam.key)
     if not run_is_done(directory, run_request(jam, impact)):
         ch = jam.channel
-        args = ["--P0", jam.P0, "--law", "hertz", "--u_p", impact.u_p, "--dt", impact.dt,
+        args = ["--P0", jam.P0, "--law", jam.law, "--u_p", impact.u_p, "--dt", impact.dt,
                 "--record_interval", impact.record_interval, "--far_zone", impact.far_zone,
                 "--n_granules", ch.n_granules, "--width", ch.width, "--length", ch.length, "--seed", ch.seed,
                 "--states", work / "states", "--runs", work / "runs"]
@@ -43,29 +44,32 @@ def yade_run(jam: JamParams, impact: ImpactParams, work: Path) -> Path:
     return directory
 
 
-def overlay(pairs, out: Path):
-    fig, axes = plt.subplots(len(pairs), 2, figsize=(10, 3.2 * len(pairs)), squeeze=False)
-    for row, (ydir, ldir) in zip(axes, pairs):
-        ya, lm = RunDirectory(ydir), RunDirectory(ldir)
-        for run, name, ls in ((ya, "YADE", "-"), (lm, "LAMMPS", "--")):
-            s = run.series
-            row[0].plot(s["t"] * 1e3, s["F_piston"] / 1e3, ls, label=name)
-            row[1].plot(s["t"] * 1e3, front_positions(run)[:, 0], ls, label=f"{name}, 0.005 m/s")
-            row[1].plot(s["t"] * 1e3, front_positions(run)[:, -1], ls, label=f"{name}, u_p/2")
-        row[0].set(xlabel="t (ms)", ylabel="piston force (kN)", title=f"u_p = {ya.u_p:g} m/s")
-        row[1].set(xlabel="t (ms)", ylabel="front x (m)", title=f"u_p = {ya.u_p:g} m/s")
-        row[0].legend(fontsize=7)
-        row[1].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
+def lammps_twin(ydir: Path, log=print) -> Path:
+    """The LAMMPS run of the YADE run ydir, beside it (out of git): reused when it was made from this
+    YADE summary by this LAMMPS build."""
+    ldir = ydir.with_name(f"{ydir.name}~engine=lammps")
+    origin = lammps_run.origin_of(ydir)
+    if (ldir / "summary.json").exists() and json.loads((ldir / "params.json").read_text()).get("origin") == origin:
+        return ldir
+    state_dir = Path(json.loads((ydir / "params.json").read_text())["state_dir"])
+    lammps_run.run(state_dir, lammps_run.Impact.twin_of(ydir), ldir, log=log)
+    return ldir
+
+
+def case(law, P0, u_p, dt, channel: Channel, a, work):
+    jam = JamParams(P0=P0, law=law, channel=channel)
+    impact = ImpactParams(u_p=u_p, dt=dt, record_interval=a.record_interval, far_zone=a.far_zone)
+    ydir = yade_run(jam, impact, work)
+    return ydir, lammps_twin(ydir)
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python3 -m crosscheck", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--P0", type=float, default=102e3)
-    p.add_argument("--u_p", type=float, nargs="+", default=[0.8, 70.0])
+    p.add_argument("--law", nargs="+", default=["hertz", "brake"], choices=["hertz", "brake"])
+    p.add_argument("--P0", type=float, nargs="+", default=[102e3, 212e3])
+    p.add_argument("--u_p", type=float, nargs="+", default=[0.8, 10.0, 70.0])
+    p.add_argument("--dt_study", type=int, default=2, help="halvings of dt where the engines differ (0: none)")
     channel = Channel()  # defaults of the study, written once in the parameter classes
     for name in ("n_granules", "width", "length", "seed"):
         p.add_argument(f"--{name}", type=type(getattr(channel, name)), default=getattr(channel, name))
@@ -73,50 +77,43 @@ def main(argv=None):
         p.add_argument(f"--{name}", type=float, default=getattr(ImpactParams, name))
     p.add_argument("--out", default=None, help="default: results/crosscheck")
     a = p.parse_args(argv)
+    try:
+        lammps_run.lammps_binary()
+    except lammps_run.EngineMissing as missing:
+        raise SystemExit(f"crosscheck: {missing}")
+    if not YADE.exists():
+        raise SystemExit(f"crosscheck: YADE is not set up ({YADE.relative_to(ROOT)} is missing): run `make setup`")
     work = WORK
     out = Path(a.out) if a.out else work / "results" / "crosscheck"
     out.mkdir(parents=True, exist_ok=True)
-    jam = JamParams(P0=a.P0, law="hertz", channel=Channel(width=a.width, length=a.length,
-                                                           n_granules=a.n_granules, seed=a.seed))
-    rows, pairs = [], []
-    for u_p in a.u_p:
-        impact = ImpactParams(u_p=u_p, record_interval=a.record_interval, far_zone=a.far_zone)
-        ydir = yade_run(jam, impact, work)
-        state_dir = Path(json.loads((ydir / "params.json").read_text())["state_dir"])
-        ldir = work / "runs" / f"{ydir.name}~engine=lammps"  # beside the YADE run, out of git
-        lammps_run.run(state_dir, ydir, ldir)
-        rows.append({"P0": a.P0, **compare(ydir, ldir)})
-        pairs.append((ydir, ldir))
+    channel = Channel(width=a.width, length=a.length, n_granules=a.n_granules, seed=a.seed)
+    rows, dt_rows, pairs = [], [], []
+    for law in a.law:
+        for P0 in a.P0:
+            for u_p in a.u_p:
+                ydir, ldir = case(law, P0, u_p, ImpactParams.dt, channel, a, work)
+                print(f"crosscheck: {law}, P0 = {P0:g} Pa, u_p = {u_p:g} m/s")
+                found = compare_quantities(ydir, ldir)
+                rows += [{"law": law, "P0": P0, "u_p": u_p, "dt": ImpactParams.dt, **r} for r in found]
+                pairs.append((ydir, ldir, compare(ydir, ldir)))
+                worst = max(abs(r["rel_diff"]) for r in found
+                            if r["rel_diff"] == r["rel_diff"] and r["quantity"] not in ABSOLUTE)
+                dt = ImpactParams.dt
+                for _ in range(a.dt_study if worst > DT_STUDY_ABOVE else 0):
+                    dt /= 2
+                    y2, l2 = case(law, P0, u_p, dt, channel, a, work)
+                    dt_rows += [{"law": law, "P0": P0, "u_p": u_p, "dt": dt, **r} for r in compare_quantities(y2, l2)]
+    table = pd.DataFrame(rows)
+    atomic_write_text(out / "comparison.csv", table.to_csv(index=False))
+    dt_table = pd.DataFrame(dt_rows)
+    atomic_write_text(out / "dt_study.csv", dt_table.to_csv(index=False))
+    overlay([(y, l) for y, l, _ in pairs], out / "overlay.png")
+    state_dir = Path(json.loads((pairs[0][0] / "params.json").read_text())["state_dir"])
     hertz_json = out / "plugin_vs_yade_hertz.json"
     subprocess.run([str(YADE), "-n", "-j1", "-x", "crosscheck/yade_hertz.py", str(state_dir), str(hertz_json)],
                    cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
-    table = pd.DataFrame(rows)
-    atomic_write_text(out / "comparison.csv", table.to_csv(index=False))
-    overlay(pairs, out / "overlay.png")
-    hertz = json.loads(hertz_json.read_text())
-    lines = ["# Cross-check: YADE (plugin, elastic switch) against LAMMPS and YADE's own Hertz law", "",
-             f"State: {jam.key}; dt = 1e-7 s; LAMMPS: {json.loads((ldir / 'params.json').read_text())['lammps']}.", "",
-             "| u_p (m/s) | threshold (m/s) | v YADE (m/s) | v LAMMPS (m/s) | rel. diff |", "|---|---|---|---|---|"]
-    for r in rows:
-        for k in [k for k in r if k.startswith("v_yade@")]:
-            thr = k.split("@")[1]
-            lines.append(f"| {r['u_p']:g} | {thr} | {r[k]:.2f} | {r['v_lammps@' + thr]:.2f} | {r['v_rel_diff@' + thr]:+.2%} |")
-    lines += ["", "| u_p (m/s) | piston force RMS diff / mean: whole run | first half | mean force diff | "
-              "histories part at (ms) | KE RMS diff / mean | W diff | YADE steps/s | LAMMPS steps/s |",
-              "|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append(f"| {r['u_p']:g} | {r['F_piston_rms_rel']:.2%} | {r['F_piston_rms_rel_first_half']:.2%} | "
-                     f"{r['F_piston_mean_rel_diff']:+.2%} | {r['divergence_time'] * 1e3:.2f} | {r['KE_rms_rel']:.2%} | "
-                     f"{r['W_rel_diff']:+.1e} | {r['yade_steps_per_s']:.0f} | {r['lammps_steps_per_s']:.0f} |")
-    lines += ["", "The two engines start from the same positions and integrate the same forces; their histories "
-              "agree to round-off until the time in the table, after which round-off differences, amplified "
-              "by the many-body dynamics, make the instantaneous piston forces part while their means, the "
-              "work and the front speeds stay together."]
-    lines += ["", f"Plugin (elastic) against Ip2_FrictMat_FrictMat_MindlinPhys, frictionless, on the jammed state: "
-              f"{hertz['common']} contacts, largest relative difference of the normal force "
-              f"{hertz['max_rel_diff_granules']:.1e} between granules and {hertz['max_rel_diff_walls']:.1e} at walls "
-              f"(YADE's box walls have R = 1e8 R_granule there, so R* = R (1 - 1e-8)).", "", "![overlay](overlay.png)", ""]
-    atomic_write_text(out / "report.md", "\n".join(lines))
+    write_report(out, table, dt_table, [c for _, _, c in pairs], json.loads(hertz_json.read_text()),
+                 lammps_version=json.loads((pairs[0][1] / "params.json").read_text())["lammps"])
     print(f"crosscheck: {out / 'report.md'}")
 
 

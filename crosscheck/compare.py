@@ -1,4 +1,5 @@
-"""Compare two runs of the same impact (YADE and LAMMPS): front speeds, piston force, kinetic energy."""
+"""Compare two runs of the same impact (YADE and LAMMPS): every quantity of the analysis, and the
+piston force and kinetic energy sample by sample."""
 
 from __future__ import annotations
 
@@ -6,15 +7,52 @@ from pathlib import Path
 
 import numpy as np
 
-from postprocess.run.measures import fit_limits, front_positions, front_thresholds
+from postprocess.run.measures import analyse, fit_limits, front_positions, front_thresholds
 from postprocess.run.records import RunDirectory
 from postprocess.run.fronts import front_speed
+
+#: the quantities of a summary row the cross-check compares (the fronts of every threshold too)
+QUANTITIES = ("v_s", "v_s_arrival", "W", "dEp_over_W", "dynamic_pressure", "N_nc", "N_nc_per_m",
+              "yielded_fraction", "max_overlap_fraction", "balance_error")
+#: quantities that are themselves relative errors: compared by their difference, LAMMPS - YADE
+ABSOLUTE = ("balance_error",)
 
 
 def rms_relative(a, b):
     """RMS of a - b over the mean of |a| (both on the same samples)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     return float(np.sqrt(np.mean((a - b) ** 2)) / np.mean(np.abs(a)))
+
+
+def series_quantities(run: RunDirectory) -> dict:
+    """What the summary row leaves out: the kinetic energy and E_p at the end, and the mean of the
+    sampled piston force behind the front (the second half of the run)."""
+    s = run.series
+    late = s["t"] >= 0.5 * s["t"][-1]
+    return {"KE_end": float(s["KE"][-1]), "E_p_end": float(s["E_p"][-1]), "F_piston_mean": float(np.mean(s["F_piston"][late]))}
+
+
+def quantities(directory: Path) -> dict:
+    """The compared quantities of one run: QUANTITIES, v_front@ and v_arrival@ of every threshold,
+    and series_quantities."""
+    row = analyse(directory)
+    fronts = [k for k in row if k.startswith(("v_front@", "v_arrival@"))]
+    return {**{k: row.get(k, np.nan) for k in (*fronts, *QUANTITIES)}, **series_quantities(RunDirectory(directory))}
+
+
+def compare_quantities(yade_dir: Path, lammps_dir: Path) -> list[dict]:
+    """One row per quantity: its value in each engine and LAMMPS's relative difference (for
+    ABSOLUTE, the difference itself)."""
+    ya, lm = quantities(yade_dir), quantities(lammps_dir)
+    rows = []
+    for name, y in ya.items():
+        y, l = (np.nan if v is None else float(v) for v in (y, lm.get(name)))
+        if name in ABSOLUTE:
+            diff = l - y
+        else:
+            diff = l / y - 1 if y != 0 else (0.0 if l == 0 else np.nan)
+        rows.append({"quantity": name, "yade": y, "lammps": l, "rel_diff": diff})
+    return rows
 
 
 def compare(yade_dir: Path, lammps_dir: Path) -> dict:

@@ -1,4 +1,4 @@
-"""YADE against LAMMPS (Debian's lmp) and against YADE's own Hertz law."""
+"""YADE against LAMMPS (the project's build, setup/build_lammps.sh) and against YADE's own Hertz law."""
 
 import json
 import math
@@ -10,7 +10,7 @@ import pytest
 from conftest import ROOT, YADE
 from contact_law import Material, Pair
 from crosscheck.compare import compare
-from crosscheck.lammps_run import LMP, run as lammps_run, wall_modulus, write_data
+from crosscheck.lammps_run import LMP, NO_FRICTION, Impact, run as lammps_run, write_data
 
 BRASS = Material.brass260()
 R = 0.01
@@ -19,7 +19,7 @@ R = 0.01
 def lammps_forces(tmp_path, network, extra, wall_E):
     """`run 0` on a data file: mass of atom 1 and the x, y forces on atoms 1 and 2."""
     write_data(network, tmp_path / "data.lmp")
-    law = "tangential linear_nohistory 0.0 0.0 damping mass_velocity"
+    law = NO_FRICTION
     script = "\n".join([
         "units si", "dimension 2", "boundary f f p", "atom_style sphere", "atom_modify map array",
         "comm_modify vel yes", "read_data data.lmp", "pair_style granular",
@@ -46,16 +46,14 @@ def test_lammps_pair_force_mass_and_wall_modulus(tmp_path):
     pair = Pair.of(BRASS, R, R)
     floor = ["region floor plane 0 0 0 0 1 0 side in"]
     # two atoms overlapping by d, far from the floor
-    m, f1x, _, f2x = lammps_forces(tmp_path, two_atoms(2 * R - d, 0.5, 0.5), floor, wall_modulus(BRASS))
+    m, f1x, _, f2x = lammps_forces(tmp_path, two_atoms(2 * R - d, 0.5, 0.5), floor, BRASS.young)
     assert m == pytest.approx(BRASS.density * 4 / 3 * math.pi * R**3, rel=1e-12)  # 3D mass in a 2D run
     assert f2x == pytest.approx(float(pair.hertz(d)), rel=1e-9) and f1x == pytest.approx(-f2x, rel=1e-12)
-    # one atom on the floor, overlapping by d: with E/(1+nu) the wall gives Hertz with R* = R
+    # one atom on the floor, overlapping by d: the wall, given E itself, is Hertz with E* and R* = R
+    # (LAMMPS 20220106 took E/(2(1-nu)) there; 20250204 takes E/(2(1-nu^2)), as the study)
     wall = Pair.of(BRASS, R)
-    _, _, f1y, _ = lammps_forces(tmp_path, two_atoms(0.3, R - d, 0.5), floor, wall_modulus(BRASS))
+    _, _, f1y, _ = lammps_forces(tmp_path, two_atoms(0.3, R - d, 0.5), floor, BRASS.young)
     assert f1y == pytest.approx(float(wall.hertz(d)), rel=1e-9)
-    # given E itself, LAMMPS's wall modulus is E/(2(1-nu)): 1/(1-nu) (1-nu^2) = 1.3 times too stiff
-    _, _, f1y_raw, _ = lammps_forces(tmp_path, two_atoms(0.3, R - d, 0.5), floor, BRASS.young)
-    assert f1y_raw / f1y == pytest.approx((1 - BRASS.poisson**2) / (1 - BRASS.poisson), rel=1e-9)
 
 
 def test_data_file_round_trips_positions_radii_masses(tmp_path):
@@ -89,7 +87,7 @@ def small_hertz_run(tmp_path_factory):
 def test_small_channel_impact_agrees_with_lammps(small_hertz_run):
     work, ydir, sdir = small_hertz_run
     ldir = work / "lammps"
-    lammps_run(sdir, ydir, ldir, log=lambda _: None)
+    lammps_run(sdir, Impact.twin_of(ydir), ldir, log=lambda _: None)
     c = compare(ydir, ldir)
     speeds = [k for k in c if k.startswith("v_rel_diff@")]
     assert len(speeds) >= 3 and all(abs(c[k]) < 0.01 for k in speeds)

@@ -11,13 +11,15 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
-from campaigns import slurm
+from campaigns import slurm, slurm_mpi
+from crosscheck import lammps_run
 from campaigns.grid import load
 from conftest import ROOT
-from protocol.params import JamParams
+from protocol.params import ImpactParams, JamParams
 from protocol.store import STATE_SOURCES, file_sha256, material_record, sources_hash
 
 SMALL_CHANNEL = "[channel]\nwidth = 0.4\nlength = 0.8\nn_granules = 275\n"
@@ -259,3 +261,36 @@ def test_a_failed_jam_cancels_its_own_runs_only(cluster, slurm_smoke, tmp_path):
     for run in campaign.runs:
         done = (work / "runs" / run.key / "summary.json").exists()
         assert done == (run.jam.channel.seed == 3), run.key
+
+
+# ---------------------------------------------------------------- one LAMMPS run over MPI ranks
+
+def test_the_mpi_job_asks_for_its_ranks_and_nodes_and_launches_lammps_with_srun(tmp_path):
+    text = slurm_mpi.job_script(tmp_path / "state", tmp_path / "run", u_p=10.0, t_end=1e-3, ranks=8, nodes=2, mpi="pmi2")
+    assert "#SBATCH --ntasks=8" in text and "#SBATCH --nodes=2" in text
+    assert "--launcher 'srun --mpi=pmi2 --ntasks=8 --nodes=2'" in text and "crosscheck.lammps_run" in text
+    with pytest.raises(ValueError, match="ranks >= nodes"):
+        slurm_mpi.job_script(tmp_path / "state", tmp_path / "run", u_p=10.0, t_end=1e-3, ranks=2, nodes=3)
+
+
+def test_one_lammps_run_over_two_ranks_as_a_slurm_job_integrates_the_serial_run(cluster, slurm_smoke, tmp_path):
+    """A Brake state of the smoke campaign impacted in LAMMPS by a SLURM job over 2 MPI ranks (srun),
+    against the same impact on one rank here: the ranks only reorder the sums of the forces."""
+    state = next(d for d in (slurm_smoke[0] / "states").iterdir() if "law=brake" in d.name)
+    t_end, impact = 3e-4, ImpactParams(u_p=20.0, record_interval=2e-5)
+    out = tmp_path / "runs" / "mpi"
+    script = slurm_mpi.write(out, slurm_mpi.job_script(state, out, impact.u_p, t_end, ranks=2,
+                                                       record_interval=impact.record_interval))
+    proc = subprocess.run(["sbatch", "--parsable", str(script)], env=cluster, capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    states = wait_for(cluster, [{"id": slurm.parse_job_id(proc.stdout)}])
+    assert set(states.values()) == {"COMPLETED"}, (states, list((out.parent / "logs").glob("*")))
+    assert "2 by 1 by 1 MPI processor grid" in (out / "lammps.log").read_text()
+    assert json.loads((out / "summary.json").read_text())["launcher"].startswith("srun --mpi=pmix --ntasks=2")
+    serial = tmp_path / "runs" / "serial"
+    lammps_run.run(state, lammps_run.Impact.from_state(state, impact, t_end), serial, log=lambda _: None)
+    a, b = (np.load(d / "series.npz") for d in (out, serial))
+    assert np.array_equal(a["t"], b["t"]) and a["W"][-1] > 0 and a["E_p"][-1] > 0
+    for name in ("W", "KE", "E_p", "U", "F_piston", "x"):
+        assert np.allclose(a[name], b[name], rtol=1e-9, atol=1e-12 * np.abs(b[name]).max()), name
