@@ -32,7 +32,7 @@ YADE         := $(TOP)/bin/yade
 WORK         ?= $(TOP)
 export SHOCK_WORKDIR := $(abspath $(WORK))
 
-.PHONY: help setup deps yade lammps plugin test clean campaign campaign-runs progress batch-table slurm crosscheck benchmark accuracy movie movies
+.PHONY: help setup deps yade lammps plugin test clean campaign campaign-runs progress batch-table slurm crosscheck large benchmark accuracy movie movies
 .DELETE_ON_ERROR:
 
 # YADE, then the four small libraries side by side (55 s each on one core), in a make of their own
@@ -105,9 +105,13 @@ campaign-runs: $$(CAMPAIGN_RUNS)
 progress:
 	@$(PYTHON) -m campaigns.grid progress $(CAMPAIGN) --line --jobs $(JOBS)
 
-# YADE's Hertz impacts against LAMMPS, and the plugin's elastic law against YADE's own Hertz law
+# YADE's impacts against LAMMPS, both laws, and the plugin's elastic law against YADE's own Hertz law
 crosscheck: setup
 	@$(PYTHON) -m crosscheck
+
+# the 1.6 m x 16 m channel (22,000 granules) in YADE and in LAMMPS over 1 and 2 MPI ranks
+large: setup
+	@$(PYTHON) -m benchmarks.large_channel
 
 # throughput of YADE (Brake, elastic switch, YADE's Hertz-Mindlin; 1 and 2 threads) against LAMMPS,
 # and how the cost grows with the channel (benchmarks/scaling.py)

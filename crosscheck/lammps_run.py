@@ -47,8 +47,9 @@ class EngineMissing(RuntimeError):
 def lammps_binary() -> Path:
     """The project's lmp, or EngineMissing naming the target that builds it."""
     if not os.access(LMP, os.X_OK):
-        raise EngineMissing(f"LAMMPS with Brake's law is not built ({LMP.relative_to(ROOT)} is missing): "
-                            "run `make lammps` (or `make setup`)")
+        shown = LMP.relative_to(ROOT) if LMP.is_relative_to(ROOT) else LMP
+        raise EngineMissing(f"LAMMPS with Brake's law is not built ({shown} is missing): run `make lammps` "
+                            "(or `make setup`)")
     return LMP
 
 
@@ -447,6 +448,10 @@ def main(argv=None):
     p.add_argument("--record_interval", type=float, default=ImpactParams.record_interval)
     p.add_argument("--launcher", default="", help="the MPI launcher and its options, e.g. 'srun' or 'mpirun -np 2'")
     a = p.parse_args(argv)
+    try:
+        lammps_binary()
+    except EngineMissing as missing:
+        raise SystemExit(f"lammps_run: {missing}")
     if not (a.state_dir / "manifest.json").exists():
         raise SystemExit(f"lammps_run: {a.state_dir}: not a jammed state (no manifest.json): jam it with "
                          "yade_scripts/run.py --jam_only")

@@ -168,3 +168,29 @@ def test_the_benchmarks_fastest_lammps_input_integrates_the_cross_check_impact(t
     assert ke[-1] > 0
     late = ke > 1e-3 * ke.max()
     assert np.max(np.abs(energies[BASELINE][late] / ke[late] - 1)) < 1e-12
+
+
+def test_a_missing_lammps_is_named_with_the_target_that_builds_it(monkeypatch, tmp_path, capsys):
+    from crosscheck import __main__ as crosscheck_main, lammps_run as lr
+    monkeypatch.setattr(lr, "LMP", tmp_path / "no-lmp")
+    for main in (crosscheck_main.main, lambda argv: lr.main([str(tmp_path), str(tmp_path / "out"), "--u_p", "1",
+                                                              "--t_end", "1e-3"])):
+        with pytest.raises(SystemExit) as stop:
+            main([])
+        message = str(stop.value)
+        assert "LAMMPS" in message and "make lammps" in message and len(message.splitlines()) == 1
+
+
+def test_a_failed_lammps_run_leaves_nothing_in_runs(monkeypatch, tmp_path):
+    """LAMMPS stopping on an error: the message carries its log's last lines, and neither the run
+    directory nor its hidden working copy is left behind."""
+    from crosscheck import lammps_run as lr
+    state = tmp_path / "state"
+    state.mkdir()
+    np.savez(state / "network.npz", **pressed_chain())
+    impact = lr.Impact("hertz", 10.0, 1e-7, 100, 1e-5, 1.0, BRASS, {}, 1e5, 1e5, "test")
+    monkeypatch.setattr(lr, "input_script", lambda *a, **k: "units si\nnot_a_command\n")
+    out = tmp_path / "runs" / "run"
+    with pytest.raises(RuntimeError, match="not_a_command"):
+        lr.run(state, impact, out, log=lambda _: None)
+    assert list((tmp_path / "runs").iterdir()) == []

@@ -273,10 +273,13 @@ def test_the_mpi_job_asks_for_its_ranks_and_nodes_and_launches_lammps_with_srun(
         slurm_mpi.job_script(tmp_path / "state", tmp_path / "run", u_p=10.0, t_end=1e-3, ranks=2, nodes=3)
 
 
-def test_one_lammps_run_over_two_ranks_as_a_slurm_job_integrates_the_serial_run(cluster, slurm_smoke, tmp_path):
-    """A Brake state of the smoke campaign impacted in LAMMPS by a SLURM job over 2 MPI ranks (srun),
-    against the same impact on one rank here: the ranks only reorder the sums of the forces."""
-    state = next(d for d in (slurm_smoke[0] / "states").iterdir() if "law=brake" in d.name)
+def test_one_lammps_run_over_two_ranks_as_a_slurm_job_integrates_the_serial_run(cluster, tmp_path):
+    """A small Brake state impacted in LAMMPS by a SLURM job over 2 MPI ranks (srun), against the
+    same impact on one rank here: the ranks only reorder the sums of the forces."""
+    subprocess.run([str(ROOT / "bin" / "yade"), "-n", "-j1", "-x", "yade_scripts/run.py", "--jam_only", "--law", "brake",
+                    "--P0", "100e3", "--n_granules", "275", "--length", "0.8", "--seed", "3",
+                    "--states", str(tmp_path / "states")], cwd=ROOT, check=True, capture_output=True)
+    (state,) = (d for d in (tmp_path / "states").iterdir() if "law=brake" in d.name)
     t_end, impact = 3e-4, ImpactParams(u_p=20.0, record_interval=2e-5)
     out = tmp_path / "runs" / "mpi"
     script = slurm_mpi.write(out, slurm_mpi.job_script(state, out, impact.u_p, t_end, ranks=2,

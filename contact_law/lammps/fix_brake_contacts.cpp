@@ -51,6 +51,8 @@ void FixBrakeContacts::init()
 {
   // serve every brake sub-model of this run: those of pair granular and of the granular walls
   if (modify->get_fix_by_style("^brake/contacts$").size() > 1) error->all(FLERR, "fix brake/contacts: define it once");
+  // with newton off a pair across two ranks is computed on both: its energies would count twice
+  if (!force->newton_pair) error->all(FLERR, "fix brake/contacts: needs newton on (the default)");
   for (auto law : laws) law->fix = nullptr;
   laws.clear();
   std::vector<GranularModel *> models;
