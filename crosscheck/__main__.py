@@ -95,7 +95,7 @@ def main(argv=None):
                 print(f"crosscheck: {law}, P0 = {P0:g} Pa, u_p = {u_p:g} m/s")
                 found = compare_quantities(ydir, ldir)
                 rows += [{"law": law, "P0": P0, "u_p": u_p, "dt": ImpactParams.dt, **r} for r in found]
-                pairs.append((ydir, ldir, compare(ydir, ldir)))
+                pairs.append((ydir, ldir, {"law": law, "P0": P0, **compare(ydir, ldir)}))
                 worst = max(abs(r["rel_diff"]) for r in found
                             if r["rel_diff"] == r["rel_diff"] and r["quantity"] not in ABSOLUTE)
                 dt = ImpactParams.dt

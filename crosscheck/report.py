@@ -79,8 +79,8 @@ def write_report(out: Path, table, dt_table, comparisons, hertz: dict, lammps_ve
     lines += ["## Sample by sample", "", "| law | P0 (kPa) | u_p (m/s) | piston force RMS diff / mean | "
               "first half | KE RMS diff / mean | histories part at (ms) | YADE steps/s | LAMMPS steps/s |",
               "|---|---|---|---|---|---|---|---|---|"]
-    for (law, P0, u_p), c in zip(table.groupby(["law", "P0", "u_p"], sort=False).groups, comparisons):
-        lines.append(f"| {law} | {P0 / 1e3:g} | {u_p:g} | {c['F_piston_rms_rel']:.2%} | "
+    for c in comparisons:
+        lines.append(f"| {c['law']} | {c['P0'] / 1e3:g} | {c['u_p']:g} | {c['F_piston_rms_rel']:.2%} | "
                      f"{c['F_piston_rms_rel_first_half']:.2%} | {c['KE_rms_rel']:.2%} | {c['divergence_time'] * 1e3:.2f} | "
                      f"{c['yade_steps_per_s']:.0f} | {c['lammps_steps_per_s']:.0f} |")
     lines += ["", "The engines start from the same positions and integrate the same forces; round-off "
