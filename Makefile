@@ -18,6 +18,7 @@ PLUGIN       := $(PREFIX)/$(YADE_LIBDIR)/brake/libBrake.so
 PROBE        := $(PREFIX)/$(YADE_LIBDIR)/brake/libImpactProbe.so
 GEOM         := $(PREFIX)/$(YADE_LIBDIR)/brake/libNormalScGeom.so
 NEWTON       := $(PREFIX)/$(YADE_LIBDIR)/brake/libSphereNewtonIntegrator.so
+PREFETCH     := $(PREFIX)/$(YADE_LIBDIR)/brake/libInteractionPrefetch.so
 DEFAULTS_HPP := $(BUILD)/include/BrakeDefaults.hpp
 PYTEST_ARGS  ?=
 CAMPAIGN     ?= default
@@ -30,7 +31,7 @@ export SHOCK_WORKDIR := $(abspath $(WORK))
 .PHONY: help setup deps yade plugin test clean campaign campaign-runs progress batch-table slurm crosscheck benchmark accuracy movie movies
 .DELETE_ON_ERROR:
 
-# YADE, then the four small libraries side by side (55 s each on one core), in a make of their own
+# YADE, then the five small libraries side by side (55 s each on one core), in a make of their own
 setup: deps
 	@$(MAKE) --no-print-directory --silent -j$(JOBS) DEPS_CHECKED=1 yade plugin bin/yade bin/yade-batch
 
@@ -66,7 +67,11 @@ $(GEOM): contact_law/NormalScGeom.cpp contact_law/NormalScGeom.hpp $(PREFIX)/.mi
 $(NEWTON): yade_scripts/SphereNewtonIntegrator.cpp yade_scripts/SphereNewtonIntegrator.hpp $(PREFIX)/.mirrored setup/build_plugin.sh
 	@setup/build_plugin.sh $(YADE_ROOT)/build $@ yade_scripts/SphereNewtonIntegrator.cpp $(TOP)/yade_scripts
 
-plugin: $(PLUGIN) $(PROBE) $(GEOM) $(NEWTON)
+# the interaction loop's prefetch of the memory it reads next (the step's cost on large channels)
+$(PREFETCH): yade_scripts/InteractionPrefetch.cpp yade_scripts/InteractionPrefetch.hpp $(PREFIX)/.mirrored setup/build_plugin.sh
+	@setup/build_plugin.sh $(YADE_ROOT)/build $@ yade_scripts/InteractionPrefetch.cpp $(TOP)/yade_scripts
+
+plugin: $(PLUGIN) $(PROBE) $(GEOM) $(NEWTON) $(PREFETCH)
 
 # yade-batch runs its jobs through bin/yade (so they start without servers too; --executable overrides)
 bin/yade bin/yade-batch: setup/launcher.sh.in Makefile

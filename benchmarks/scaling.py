@@ -1,13 +1,18 @@
-"""How cost grows with the channel: the 0.4 m x 4 m channel (1,375 granules), twice and four times
-as wide, and twice as long, with granule counts in proportion to the area (the same area
-fraction). For each, in one run: the jamming time (a fresh state through `yade_scripts/run.py
---jam_only`, one thread), the Brake step's steps/s and granule-steps/s with 1 and 2 OpenMP threads
-(bin/yade -j N; the fastest of interleaved rounds, as benchmarks/throughput.py, on its impact:
-u_p = 10 m/s, dt = 1e-7 s) and the peak memory (RSS) of each process; then one impact of the widest
-channel at each band of chosen steps of campaigns/default.toml (its slowest piston speed), run to
-its end (the front near the far wall, or t_max). Writes results/benchmark/scaling.{csv,md,png}.
+"""How the step's cost grows with the channel, from the study's 0.4 m x 4 m (1,375 granules) to 16
+times as many granules, in two shapes: wider (0.4 to 6.4 m across, 4 m long) and longer (0.4 m
+across, 4 to 64 m long). The step is the campaign impact's (yade_scripts/scene.py's engines, Brake,
+P0 = 102 kPa, u_p = 10 m/s, dt = 1e-7 s; benchmarks/yade_steps.py, one thread), timed with the
+interaction loop's prefetch (the scenes' default) and without it, the fastest of interleaved
+rounds; the peak memory (RSS) of each process. The exponent b of cost per step ~ N^b is the
+least-squares slope of log cost against log N, per shape (b = 1: a flat cost per granule-step).
 
-    python3 -m benchmarks.scaling [--steps 1000] [--repeats 3]
+The states: the study's jammed Brake state, and for the larger channels copies of it tiled along
+or across the channel (benchmarks/tiled_state.py: mirrored copies, relaxed briefly), which are
+made in seconds where jamming 5,500 granules takes minutes. The jamming column is what
+`yade_scripts/run.py --jam_only` costs for a fresh state of that channel, up to --jam-up-to
+granules (jamming grows faster than N). Writes results/benchmark/scaling.{csv,md,png}.
+
+    python3 -m benchmarks.scaling [--repeats 3] [--jam-up-to 5500]
 """
 
 import argparse
@@ -16,35 +21,31 @@ import os
 import subprocess
 import tempfile
 import time
-import tomllib
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from protocol.params import Channel, ImpactParams, JamParams  # noqa: E402
+from protocol.params import Channel, JamParams  # noqa: E402
 from protocol.store import ROOT, WORK, atomic_path, atomic_write_text  # noqa: E402
 
 YADE = ROOT / "bin" / "yade"
 P0 = 102e3
 BASE = Channel()  # 0.4 m x 4 m, 1375 granules
-#: (width, length) in m
-CHANNELS = ((0.4, 4.0), (0.8, 4.0), (1.6, 4.0), (0.4, 8.0))
-#: a run stops when its front is this close to the far wall (m), protocol.params.ImpactParams.far_zone
-FAR_ZONE = ImpactParams.far_zone
+#: copies of the base channel (along x, across y) and the shape they make
+TILINGS = ((1, 1, "both"), (1, 2, "wider"), (1, 4, "wider"), (1, 8, "wider"), (1, 16, "wider"),
+           (2, 1, "longer"), (4, 1, "longer"), (8, 1, "longer"), (16, 1, "longer"))
+#: granule-steps timed per configuration (steps = this / N, at least MIN_STEPS)
+GRANULE_STEPS = 2e6
+MIN_STEPS = 200
 
 
-def channel_of(width, length) -> Channel:
-    """The base channel's granules in proportion to the area."""
-    n = round(BASE.n_granules * width * length / (BASE.width * BASE.length))
-    return Channel(width=width, length=length, n_granules=n)
-
-
-def channel_options(channel: Channel):
-    return ["--width", str(channel.width), "--length", str(channel.length), "--n_granules", str(channel.n_granules)]
+def channel_of(nx, ny) -> Channel:
+    return Channel(width=BASE.width * ny, length=BASE.length * nx, n_granules=BASE.n_granules * nx * ny)
 
 
 def run_yade(args, threads=1):
@@ -60,8 +61,13 @@ def run_yade(args, threads=1):
     return wall, usage.ru_maxrss / 1024
 
 
+def channel_options(channel: Channel):
+    return ["--width", channel.width, "--length", channel.length, "--n_granules", channel.n_granules]
+
+
 def jam(channel: Channel, states: Path) -> dict:
-    """A fresh Brake state (the elastic one first) of the channel; its wall time and peak memory."""
+    """A fresh Brake state of the channel (the elastic one first): the process's wall time, its
+    peak memory and the minimisation's share, as the jam reports it."""
     wall, rss = run_yade(["yade_scripts/run.py", "--jam_only", "--P0", P0, "--law", "brake", "--states", states,
                           *channel_options(channel)])
     elastic = JamParams(P0=P0, law="hertz", channel=channel)
@@ -70,152 +76,140 @@ def jam(channel: Channel, states: Path) -> dict:
             "state": states / JamParams(P0=P0, law="brake", channel=channel).key}
 
 
-def steps_rate(state: Path, threads: int, steps: int) -> dict:
-    """benchmarks/yade_steps.py on the state: its rates and the process's peak memory."""
+def tile(source: Path, nx, ny, out: Path) -> Path:
+    run_yade(["benchmarks/tiled_state.py", source, out, nx, ny])
+    return out
+
+
+#: the two steps timed: the scenes' (the loop's prefetch at its default distance, yade_scripts/laws.py) and without it
+STEPS = {"": [], "_no_prefetch": ["--prefetch", 0]}
+
+
+def steps_rate(state: Path, steps: int, options) -> dict:
+    """benchmarks/yade_steps.py on the state, one thread: its rates and the process's peak memory."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out.json"
-        _, rss = run_yade(["benchmarks/yade_steps.py", state, "brake", steps, out], threads)
+        _, rss = run_yade(["benchmarks/yade_steps.py", state, "brake", steps, out, *options])
         return {**json.loads(out.read_text()), "rss_mb": rss}
 
 
-def chosen_steps():
-    """(u_p, dt, record_interval) of each band of campaigns/default.toml, at its slowest u_p: the
-    longest run of the band (a slower front), and one that reaches the far zone (Brake at 70 m/s
-    stops at the law's overlap limit after 3 ms)."""
-    grid = tomllib.loads((ROOT / "campaigns" / "default.toml").read_text())["grid"]
-    return [(min(band["u_p"]), band["dt"], band["record_interval"]) for band in grid]
-
-
-def impact(channel: Channel, states: Path, u_p, dt, record_interval) -> dict:
-    """One Brake impact of the channel at that step, to its end (yade_scripts/run.py); its summary."""
-    with tempfile.TemporaryDirectory() as runs:
-        wall, rss = run_yade(["yade_scripts/run.py", "--P0", P0, "--law", "brake", "--u_p", u_p, "--dt", dt,
-                              "--record_interval", record_interval, "--states", states, "--runs", runs,
-                              *channel_options(channel)])
-        (summary,) = [json.loads(p.read_text()) for p in Path(runs).glob("*/summary.json")]
-    return {"u_p": u_p, "dt": dt, "record_interval": record_interval, "process_s": wall, "rss_mb": rss,
-            **{k: summary[k] for k in ("status", "steps", "t_end", "wall_time_s", "steps_per_s")}}
-
-
-def measure(steps, repeats):
-    channels = [channel_of(w, l) for w, l in CHANNELS]
-    rows, runs = [], []
+def measure(repeats, jam_up_to):
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
         states = Path(tmp)
-        jams = []
-        for ch in channels:
-            print(f"scaling: jamming {ch.width:g} m x {ch.length:g} m, {ch.n_granules} granules", flush=True)
-            jams.append(jam(ch, states))
-        rates = {(i, t): [] for i in range(len(channels)) for t in (1, 2)}
+        print(f"scaling: jamming the study's channel, {BASE.n_granules} granules", flush=True)
+        base = jam(BASE, states)
+        configs = []
+        for nx, ny, shape in TILINGS:
+            ch = channel_of(nx, ny)
+            row = {"shape": shape, "width": ch.width, "length": ch.length, "granules": ch.n_granules,
+                   "state": "jammed" if (nx, ny) == (1, 1) else f"{nx} x {ny} tiled copies"}
+            if (nx, ny) == (1, 1):
+                row.update({k: base[k] for k in ("jam_s", "jam_rss_mb", "minimisation_s")})
+                state = base["state"]
+            else:
+                if ch.n_granules <= jam_up_to:
+                    print(f"scaling: jamming {ch.width:g} m x {ch.length:g} m, {ch.n_granules} granules", flush=True)
+                    row.update({k: v for k, v in jam(ch, states).items() if k != "state"})
+                print(f"scaling: tiling {nx} x {ny} copies", flush=True)
+                state = tile(base["state"], nx, ny, states / f"tiled-{nx}x{ny}")
+            configs.append((row, state, max(MIN_STEPS, round(GRANULE_STEPS / ch.n_granules))))
+        timings = {(i, name): [] for i in range(len(configs)) for name in STEPS}
         for round_ in range(repeats):
             print(f"scaling: round {round_ + 1} of {repeats}", flush=True)
-            for (i, threads), mine in rates.items():
-                mine.append(steps_rate(jams[i]["state"], threads, steps))
-        for i, (ch, j) in enumerate(zip(channels, jams)):
-            row = {"width": ch.width, "length": ch.length, "granules": ch.n_granules, "jam_s": j["jam_s"],
-                   "minimisation_s": j["minimisation_s"], "jam_rss_mb": j["jam_rss_mb"]}
-            for threads in (1, 2):
-                mine = rates[i, threads]
-                best = max(m["steps_per_s"] for m in mine)
-                row[f"steps_per_s_{threads}"] = best
-                row[f"spread_{threads}"] = 1 - min(m["steps_per_s"] for m in mine) / best
-                row[f"rss_mb_{threads}"] = max(m["rss_mb"] for m in mine)
-                row["contacts"] = mine[0]["contacts"]
-            row["steps_per_cpu_s_1"] = max(m["steps_per_cpu_s"] for m in rates[i, 1])
+            for (i, name), mine in timings.items():
+                mine.append(steps_rate(configs[i][1], configs[i][2], STEPS[name]))
+        for i, (row, _, steps) in enumerate(configs):
+            n = row["granules"]
+            for name in STEPS:
+                mine = timings[i, name]
+                best = max(m["steps_per_cpu_s"] for m in mine)
+                row[f"cpu_us_per_granule_step{name}"] = 1e6 / (best * n)
+                row[f"us_per_granule_step{name}"] = 1e6 / (max(m["steps_per_s"] for m in mine) * n)
+                row[f"spread{name}"] = 1 - min(m["steps_per_cpu_s"] for m in mine) / best
+            mine = timings[i, ""]
+            row.update(steps=steps, contacts=mine[0]["contacts"], visited=mine[0]["visited"],
+                       rss_mb=max(m["rss_mb"] for m in mine),
+                       engine_share={k: v / sum(mine[0]["engine_s"].values()) for k, v in mine[0]["engine_s"].items()})
             rows.append(row)
-        widest = max(range(len(channels)), key=lambda i: channels[i].width)
-        for u_p, dt, record_interval in chosen_steps():
-            print(f"scaling: an impact of the widest channel, u_p = {u_p:g} m/s, dt = {dt:g} s", flush=True)
-            runs.append(impact(channels[widest], states, u_p, dt, record_interval))
-    table = pd.DataFrame(rows)
-    for t in (1, 2):
-        table[f"granule_steps_per_s_{t}"] = table[f"steps_per_s_{t}"] * table.granules
-        table[f"us_per_granule_step_{t}"] = 1e6 / table[f"granule_steps_per_s_{t}"]
-    table["cpu_us_per_granule_step_1"] = 1e6 / (table.steps_per_cpu_s_1 * table.granules)
-    table["speedup_2"] = table.steps_per_s_2 / table.steps_per_s_1
-    return table, pd.DataFrame(runs), channels[widest]
+    return pd.DataFrame(rows)
+
+
+def exponent(table, shape, column):
+    """The slope b of log(cost per step) against log N over the base channel and that shape's."""
+    mine = table[(table["shape"] == shape) | (table["shape"] == "both")]
+    return float(np.polyfit(np.log(mine.granules), np.log(mine[column] * mine.granules), 1)[0])
 
 
 def figure(table, path):
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(table.granules, table.us_per_granule_step_1, "o", label="1 thread")
-    ax.plot(table.granules, table.cpu_us_per_granule_step_1, "o", mfc="none", label="1 thread, CPU time")
-    ax.plot(table.granules, table.us_per_granule_step_2, "s", label="2 threads")
-    for _, r in table.iterrows():  # the longer channel's label on the left: it shares N with a wider one
-        longer = r.length > BASE.length
-        ax.annotate(f"{r.width:g} x {r.length:g} m", (r.granules, r.us_per_granule_step_1), textcoords="offset points",
-                    xytext=(-8 if longer else 8, 0), ha="right" if longer else "left", va="center", fontsize=8)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for shape, marker in (("wider", "o"), ("longer", "s")):
+        mine = table[(table["shape"] == shape) | (table["shape"] == "both")].sort_values("granules")
+        b, b0 = exponent(table, shape, "cpu_us_per_granule_step"), exponent(table, shape, "cpu_us_per_granule_step_no_prefetch")
+        ax.plot(mine.granules, mine.cpu_us_per_granule_step, marker + "-", label=f"{shape}, the step (b = {b:.2f})")
+        ax.plot(mine.granules, mine.cpu_us_per_granule_step_no_prefetch, marker + "--", mfc="none",
+                label=f"{shape}, no prefetch (b = {b0:.2f})")
     ax.set_xscale("log")
-    ax.set_xticks(sorted(set(table.granules)), [str(int(n)) for n in sorted(set(table.granules))])
-    ax.set_xlabel("granules N")
-    ax.set_ylabel("time per granule-step (µs)")
-    ax.set_yscale("log")  # two threads on busy cores can cost ten times one
-    ax.set_yticks([0.1, 0.2, 0.5, 1, 2, 5, 10, 20], ["0.1", "0.2", "0.5", "1", "2", "5", "10", "20"])
+    ticks = sorted(set(table.granules))
+    ax.set_xticks(ticks, [str(int(n)) for n in ticks])
     ax.minorticks_off()
-    ax.set_title("Brake step, P0 = 102 kPa, u_p = 10 m/s, dt = 1e-7 s")
-    ax.legend()
+    ax.set_ylim(0, None)
+    ax.set_xlabel("granules N")
+    ax.set_ylabel("CPU time per granule-step (µs)")
+    ax.set_title("Brake step, one thread; cost per step ~ N^b")
+    ax.legend(fontsize=8)
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
 
 
-def markdown(table, runs, widest, a):
-    lines = [f"Scaling of the Brake step, P0 = {P0 / 1e3:g} kPa, u_p = 10 m/s, dt = 1e-7 s, {a.steps} steps "
-             f"(each the fastest of {a.repeats} interleaved rounds; spread: (fastest - slowest) / fastest); "
-             "jamming: a fresh state, elastic then Brake, one thread, the whole process (minimisation alone in "
-             "brackets); RSS: the process's peak resident memory", "",
-             "| channel | granules | contacts | jamming (s) | its peak RSS (MB) | steps/s, 1 thread | 2 threads | "
-             "granule-steps/s, 1 | 2 | µs per granule-step, 1 | 2 | µs of CPU per granule-step, 1 | 2 threads / 1 | "
-             "peak RSS (MB), 1 | 2 |",
-             "|" + "---|" * 15]
+def markdown(table, a):
+    lines = [f"Step cost against channel size: Brake, P0 = {P0 / 1e3:g} kPa, u_p = 10 m/s, dt = 1e-7 s, one thread, "
+             f"{GRANULE_STEPS:.0e} granule-steps per configuration (at least {MIN_STEPS} steps), the fastest of "
+             f"{a.repeats} interleaved rounds (spread: (fastest - slowest) / fastest, by CPU time); the step with the "
+             f"interaction loop's prefetch (the scenes' default, yade_scripts/laws.py) and without it. "
+             "States: the study's jammed state and tiled copies of it (benchmarks/tiled_state.py). Jamming: a "
+             "fresh state by yade_scripts/run.py --jam_only, the whole process (minimisation alone in brackets). "
+             "RSS: the process's peak resident memory.", "",
+             "| channel | granules | state | contacts | µs of CPU per granule-step | no prefetch | µs of wall time, "
+             "the step | steps | peak RSS (MB) | jamming (s) | its peak RSS (MB) |",
+             "|" + "---|" * 11]
     for _, r in table.iterrows():
-        minimisation = "" if pd.isna(r.minimisation_s) else f" ({r.minimisation_s:.1f})"
-        lines.append(f"| {r.width:g} m x {r.length:g} m | {int(r.granules)} | {int(r.contacts)} | "
-                     f"{r.jam_s:.1f}{minimisation} | {r.jam_rss_mb:.0f} | "
-                     f"{r.steps_per_s_1:.0f} ({r.spread_1:.0%}) | {r.steps_per_s_2:.0f} ({r.spread_2:.0%}) | "
-                     f"{r.granule_steps_per_s_1:.3g} | {r.granule_steps_per_s_2:.3g} | {r.us_per_granule_step_1:.3f} | "
-                     f"{r.us_per_granule_step_2:.3f} | {r.cpu_us_per_granule_step_1:.3f} | {r.speedup_2:.2f} | "
-                     f"{r.rss_mb_1:.0f} | {r.rss_mb_2:.0f} |")
-    paying = table[table.speedup_2 > 1.0].sort_values("granules")
-    if paying.empty:
-        verdict = "Two threads were slower than one at every size in this run."
-    else:
-        smallest = paying.iloc[0]
-        verdict = (f"Two threads were faster than one from {int(smallest.granules)} granules "
-                   f"({smallest.width:g} m x {smallest.length:g} m: {smallest.speedup_2:.2f}x)"
-                   + ("" if (table[table.granules >= smallest.granules].speedup_2 > 1.0).all()
-                      else ", though not at every larger size") + " in this run.")
-    lines += ["", verdict, "", f"Impacts of the widest channel ({widest.width:g} m x {widest.length:g} m, "
-              f"{widest.n_granules} granules, Brake, one thread) at the chosen steps of campaigns/default.toml, run "
-              "to their end:", "",
-              "| u_p (m/s) | dt (s) | recording (s) | status | steps | simulated (ms) | mean front speed (m/s) | "
-              "wall time of the impact (s) | steps/s | the whole process (s) | peak RSS (MB) |", "|" + "---|" * 11]
-    far = widest.length - FAR_ZONE
-    for _, r in runs.iterrows():
-        front = f"{far / r.t_end:.0f}" if r.status == "ok" and r.t_end > 0 else ""
-        lines.append(f"| {r.u_p:g} | {r['dt']:g} | {r.record_interval:g} | {r.status} | {int(r.steps)} | "
-                     f"{r.t_end * 1e3:.1f} | {front} | {r.wall_time_s:.1f} | {r.steps_per_s:.0f} | {r.process_s:.1f} | "
-                     f"{r.rss_mb:.0f} |")
-    lines += ["", f"(A run lasts until its front is {FAR_ZONE:g} m from the far wall, t ~ {far:g} m / v_s; mean front "
-              "speed: that distance over the run's duration. Its wall time includes the records, which cost "
-              "several steps each.)"]
+        jam = "" if pd.isna(r.get("jam_s")) else f"{r.jam_s:.1f}" + (
+            "" if pd.isna(r.get("minimisation_s")) else f" ({r.minimisation_s:.1f})")
+        jam_rss = "" if pd.isna(r.get("jam_rss_mb")) else f"{r.jam_rss_mb:.0f}"
+        lines.append(f"| {r.width:g} m x {r.length:g} m | {int(r.granules)} | {r.state} | {int(r.contacts)} | "
+                     f"{r.cpu_us_per_granule_step:.3f} ({r.spread:.0%}) | {r.cpu_us_per_granule_step_no_prefetch:.3f} "
+                     f"({r.spread_no_prefetch:.0%}) | {r.us_per_granule_step:.3f} | {int(r.steps)} | {r.rss_mb:.0f} | "
+                     f"{jam} | {jam_rss} |")
+    lines += ["", "Cost per step ~ N^b (least squares of log cost against log N, the base channel and each shape's):", "",
+              "| shape | b, the step | b, no prefetch | largest / smallest µs per granule-step, the step |", "|---|---|---|---|"]
+    for shape in ("wider", "longer"):
+        mine = table[(table["shape"] == shape) | (table["shape"] == "both")]
+        ratio = mine.cpu_us_per_granule_step.max() / mine.cpu_us_per_granule_step.min()
+        lines.append(f"| {shape} | {exponent(table, shape, 'cpu_us_per_granule_step'):.3f} | "
+                     f"{exponent(table, shape, 'cpu_us_per_granule_step_no_prefetch'):.3f} | {ratio:.2f} |")
+    share = table.iloc[-1].engine_share
+    lines += ["", f"Where the step goes at {int(table.iloc[-1].granules)} granules (YADE's engine timers, with the "
+              "prefetch): " + ", ".join(f"{k} {v:.0%}" for k, v in share.items()) + "."]
     return "\n".join(lines) + "\n"
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python3 -m benchmarks.scaling", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--steps", type=int, default=1000)
     p.add_argument("--repeats", type=int, default=3,
-                   help="rounds over all sizes and thread counts, interleaved; each keeps its fastest")
+                   help="rounds over all sizes, with and without the prefetch, interleaved; each keeps its fastest")
+    p.add_argument("--jam-up-to", type=int, default=5500,
+                   help="jam fresh states of the channels up to this many granules for the jamming column")
     a = p.parse_args(argv)
-    table, runs, widest = measure(a.steps, a.repeats)
+    table = measure(a.repeats, a.jam_up_to)
     out = WORK / "results" / "benchmark"
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / "scaling.csv", table.to_csv(index=False))
+    atomic_write_text(out / "scaling.csv", table.drop(columns="engine_share").to_csv(index=False))
     figure(table, out / "scaling.png")
-    text = markdown(table, runs, widest, a)
+    text = markdown(table, a)
     atomic_write_text(out / "scaling.md", text)
     print(text)
 

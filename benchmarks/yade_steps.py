@@ -20,7 +20,8 @@ from yade import wrapper
 
 from yade_scripts import scene
 from yade_scripts.jam import load_state
-from yade_scripts.laws import brake_law, geometry_functors, use_yade_hertz_mindlin
+from yade_scripts.laws import (PREFETCH_DISTANCE, brake_law, geometry_functors, prefetch_interactions,
+                               use_yade_hertz_mindlin)
 
 O = wrapper.Omega()
 
@@ -48,6 +49,8 @@ def main(argv):
     p.add_argument("--probe", type=int, default=None)
     p.add_argument("--standard-step", action="store_true")
     p.add_argument("--verlet", type=float, default=None)
+    p.add_argument("--prefetch", type=int, default=PREFETCH_DISTANCE,
+                   help="interactions ahead that the loop's memory is fetched (0: no prefetch)")
     a = p.parse_args(argv)
     load_state(a.state_dir)
     if a.standard_step:
@@ -56,6 +59,7 @@ def main(argv):
         use_yade_hertz_mindlin()
     else:
         brake_law().elastic = (a.law == "elastic")
+    prefetch_interactions(distance=a.prefetch)
     if a.verlet is not None:
         collider().verletDist = -a.verlet  # negative: a fraction of the smallest radius
     scene.newton().damping = 0.0

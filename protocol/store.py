@@ -34,7 +34,8 @@ RUN_SOURCES = STATE_SOURCES + ("yade_scripts/impact.py", "protocol/rules.py", "y
 PLUGIN_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/materials/brass260.json",
                   "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp",
                   "contact_law/NormalScGeom.cpp", "contact_law/NormalScGeom.hpp",
-                  "yade_scripts/SphereNewtonIntegrator.cpp", "yade_scripts/SphereNewtonIntegrator.hpp")
+                  "yade_scripts/SphereNewtonIntegrator.cpp", "yade_scripts/SphereNewtonIntegrator.hpp",
+                  "yade_scripts/InteractionPrefetch.cpp", "yade_scripts/InteractionPrefetch.hpp")
 
 
 @functools.lru_cache(maxsize=None)

@@ -4,7 +4,9 @@
 // of a body that cannot rotate, a damping factor of exactly 1) is skipped.
 
 #include "SphereNewtonIntegrator.hpp"
+#include <core/Bound.hpp>
 #include <core/Scene.hpp>
+#include <core/State.hpp>
 
 namespace yade { // Cannot have #include directive inside.
 
@@ -12,6 +14,25 @@ YADE_PLUGIN((SphereNewtonIntegrator));
 CREATE_LOGGER(SphereNewtonIntegrator);
 
 namespace {
+	// bodies ahead of the loop whose memory is fetched
+	constexpr long PREFETCH_DISTANCE = 8;
+
+	// the state and bound of a body (already in the cache), what moveBody reads
+	template <typename T> void prefetchObject(const T* object)
+	{
+		const char* p = reinterpret_cast<const char*>(object);
+		if (p)
+			for (size_t offset = 0; offset < sizeof(T); offset += 64)
+				__builtin_prefetch(p + offset, 1, 3);
+	}
+
+	void prefetchState(const Body* b)
+	{
+		if (!b) return;
+		prefetchObject(b->state.get());
+		prefetchObject(b->bound.get());
+	}
+
 	// Cundall's non-viscous damping of an acceleration, as NewtonIntegrator::cundallDamp2nd
 	void dampAcceleration(Real damping, Real dt, const Vector3r& vel, Vector3r& accel)
 	{
@@ -83,12 +104,26 @@ void SphereNewtonIntegrator::action()
 	for (Real& threadMax : threadMaxVelocitySq)
 		threadMax = 0;
 #endif
-	YADE_PARALLEL_FOREACH_BODY_BEGIN(const shared_ptr<Body>& b, scene->bodies)
-	{
+	// YADE_PARALLEL_FOREACH_BODY's loop, with the bodies ahead fetched into the cache: the loop's
+	// cost is the loads of each body's state, which miss once the scene outgrows the caches, and
+	// the processor cannot fetch them ahead by itself (a body, then its state: two pointers)
+	scene->bodies->updateRealBodies();
+	const auto&  body     = scene->bodies->body;
+	const auto&  real     = scene->bodies->realBodies;
+	const bool   redirect = scene->bodies->useRedirection;
+	const long   n        = long(redirect ? real.size() : body.size());
+	const auto   bodyAt   = [&](long k) { return body[redirect ? real[k] : k].get(); };
+#ifdef YADE_OPENMP
+#pragma omp parallel for
+#endif
+	for (long k = 0; k < n; k++) {
+		if (k + 2 * PREFETCH_DISTANCE < n) __builtin_prefetch(bodyAt(k + 2 * PREFETCH_DISTANCE));
+		if (k + PREFETCH_DISTANCE < n) prefetchState(bodyAt(k + PREFETCH_DISTANCE));
+		const shared_ptr<Body>& b = body[redirect ? real[k] : k];
+		if (!b) continue;
 		if (mask > 0 && !b->maskCompatible(mask)) continue;
 		moveBody(b, dt);
 	}
-	YADE_PARALLEL_FOREACH_BODY_END();
 #ifdef YADE_OPENMP
 	for (const Real& threadMax : threadMaxVelocitySq)
 		maxVelocitySq = math::max(maxVelocitySq, threadMax);

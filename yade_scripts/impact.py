@@ -27,7 +27,7 @@ from contact_law import Material, Pair
 from protocol import rules
 from yade_scripts import scene
 from yade_scripts.jam import load_state
-from yade_scripts.laws import brake_law, run_checked
+from yade_scripts.laws import brake_law, prefetch_interactions, run_checked
 from protocol.params import ImpactParams
 from protocol.store import atomic_path, atomic_write_json, recorded_material, versions
 
@@ -180,6 +180,7 @@ def set_up_impact(params: ImpactParams):
             previousDt=params.dt))
     engines.insert(engines.index(newton), probe)
     O.engines = engines
+    prefetch_interactions()  # a state saved before the prefetch existed gets it here
     O.dynDt = params.dt_safety > 0
     return probe, steps_per_record
 

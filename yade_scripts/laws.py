@@ -32,21 +32,39 @@ def geometry_functors(hertzian_walls=True, shear=False):
     return [wrapper.Ig2_Sphere_Sphere_NormalScGeom(), wrapper.Ig2_Box_Sphere_NormalScGeom(hertzian=hertzian_walls)]
 
 
+#: interactions ahead of the loop whose memory the prefetch fetches (yade_scripts/InteractionPrefetch.hpp)
+PREFETCH_DISTANCE = 16
+
+
 def contact_engines(elastic=False, hertzian_walls=True):
     """ForceResetter, collider and the interaction loop of frictionless spheres and box walls.
 
     elastic: start with the Hertz law (the Brake law's elastic switch) instead of Brake's.
     hertzian_walls: see geometry_functors.
+    The loop prefetches the memory of the interactions ahead of it (prefetch_interactions).
     """
+    loop = wrapper.InteractionLoop(
+        geometry_functors(hertzian_walls),
+        [wrapper.Ip2_BrakeMat_BrakeMat_BrakePhys()],
+        [wrapper.Law2_ScGeom_BrakePhys_Brake(elastic=elastic)],
+    )
+    loop.callbacks = [wrapper.InteractionPrefetch(distance=PREFETCH_DISTANCE)]
     return [
         wrapper.ForceResetter(),
         wrapper.InsertionSortCollider([wrapper.Bo1_Sphere_Aabb(), wrapper.Bo1_Box_Aabb()]),
-        wrapper.InteractionLoop(
-            geometry_functors(hertzian_walls),
-            [wrapper.Ip2_BrakeMat_BrakeMat_BrakePhys()],
-            [wrapper.Law2_ScGeom_BrakePhys_Brake(elastic=elastic)],
-        ),
+        loop,
     ]
+
+
+def prefetch_interactions(omega=None, distance=PREFETCH_DISTANCE):
+    """Give the scene's InteractionLoop the callback that fetches the memory of the interactions
+    ahead of it (InteractionPrefetch; the same numbers, to the bit), once: a scene saved without
+    it (a state jammed before it) gets it here. distance 0 removes it."""
+    omega = omega or wrapper.Omega()
+    for engine in omega.engines:
+        if isinstance(engine, wrapper.InteractionLoop):
+            others = [c for c in engine.callbacks if not isinstance(c, wrapper.InteractionPrefetch)]
+            engine.callbacks = others + ([wrapper.InteractionPrefetch(distance=distance)] if distance > 0 else [])
 
 
 def integrator(damping=0.0):
