@@ -1,9 +1,10 @@
 """How the step's cost grows with the channel, from the study's 0.4 m x 4 m (1,375 granules) to 16
 times as many granules, in two shapes: wider (0.4 to 6.4 m across, 4 m long) and longer (0.4 m
 across, 4 to 64 m long). The step is the campaign impact's (yade_scripts/scene.py's engines, Brake,
-P0 = 102 kPa, u_p = 10 m/s, dt = 1e-7 s; benchmarks/yade_steps.py, one thread), timed with the
-interaction loop's prefetch (the scenes' default) and without it, the fastest of interleaved
-rounds; the peak memory (RSS) of each process. The exponent b of cost per step ~ N^b is the
+P0 = 102 kPa, u_p = 10 m/s, dt = 1e-7 s; benchmarks/yade_steps.py, one thread), timed as the
+scenes run it (the memory prefetch of the interaction loop and the integrator, malloc's heap in
+huge pages) and as before (neither), the fastest of interleaved rounds; the peak memory (RSS) of
+each process. The exponent b of cost per step ~ N^b is the
 least-squares slope of log cost against log N, per shape (b = 1: a flat cost per granule-step).
 
 The states: the study's jammed Brake state, and for the larger channels copies of it tiled along
@@ -48,11 +49,12 @@ def channel_of(nx, ny) -> Channel:
     return Channel(width=BASE.width * ny, length=BASE.length * nx, n_granules=BASE.n_granules * nx * ny)
 
 
-def run_yade(args, threads=1):
-    """bin/yade -n -jT args; returns (wall seconds, peak RSS in MB) of the process."""
+def run_yade(args, threads=1, env=None):
+    """bin/yade -n -jT args (env: variables added to the environment); returns (wall seconds, peak
+    RSS in MB) of the process."""
     t0 = time.perf_counter()
     proc = subprocess.Popen([str(YADE), "-n", f"-j{threads}", "-x", *map(str, args)], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env={**os.environ, **(env or {})})
     _, status, usage = os.wait4(proc.pid, 0)  # the child's own rusage (bin/yade execs python)
     wall = time.perf_counter() - t0
     if os.waitstatus_to_exitcode(status) != 0:
@@ -81,15 +83,18 @@ def tile(source: Path, nx, ny, out: Path) -> Path:
     return out
 
 
-#: the two steps timed: the scenes' (the loop's prefetch at its default distance, yade_scripts/laws.py) and without it
-STEPS = {"": [], "_no_prefetch": ["--prefetch", 0]}
+#: the two steps timed, (options of benchmarks/yade_steps.py, environment): the scenes' (the
+#: prefetch of the interaction loop and the integrator at their defaults, malloc's heap in huge
+#: pages as bin/yade sets it) and the step before them (neither)
+STEPS = {"": ([], {}), "_no_prefetch": (["--prefetch", 0], {"YADE_HUGE_PAGES": "0"})}
 
 
-def steps_rate(state: Path, steps: int, options) -> dict:
+def steps_rate(state: Path, steps: int, step) -> dict:
     """benchmarks/yade_steps.py on the state, one thread: its rates and the process's peak memory."""
+    options, env = step
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out.json"
-        _, rss = run_yade(["benchmarks/yade_steps.py", state, "brake", steps, out, *options])
+        _, rss = run_yade(["benchmarks/yade_steps.py", state, "brake", steps, out, *options], env=env)
         return {**json.loads(out.read_text()), "rss_mb": rss}
 
 
@@ -148,7 +153,7 @@ def figure(table, path):
         b, b0 = exponent(table, shape, "cpu_us_per_granule_step"), exponent(table, shape, "cpu_us_per_granule_step_no_prefetch")
         ax.plot(mine.granules, mine.cpu_us_per_granule_step, marker + "-", label=f"{shape}, the step (b = {b:.2f})")
         ax.plot(mine.granules, mine.cpu_us_per_granule_step_no_prefetch, marker + "--", mfc="none",
-                label=f"{shape}, no prefetch (b = {b0:.2f})")
+                label=f"{shape}, before: no prefetch, no huge pages (b = {b0:.2f})")
     ax.set_xscale("log")
     ticks = sorted(set(table.granules))
     ax.set_xticks(ticks, [str(int(n)) for n in ticks])
@@ -167,12 +172,13 @@ def figure(table, path):
 def markdown(table, a):
     lines = [f"Step cost against channel size: Brake, P0 = {P0 / 1e3:g} kPa, u_p = 10 m/s, dt = 1e-7 s, one thread, "
              f"{GRANULE_STEPS:.0e} granule-steps per configuration (at least {MIN_STEPS} steps), the fastest of "
-             f"{a.repeats} interleaved rounds (spread: (fastest - slowest) / fastest, by CPU time); the step with the "
-             f"interaction loop's prefetch (the scenes' default, yade_scripts/laws.py) and without it. "
+             f"{a.repeats} interleaved rounds (spread: (fastest - slowest) / fastest, by CPU time); the step as the "
+             "scenes run it (the memory prefetch of the interaction loop and the integrator, malloc's heap in huge "
+             "pages: bin/yade) and before (neither: --prefetch 0, YADE_HUGE_PAGES=0). "
              "States: the study's jammed state and tiled copies of it (benchmarks/tiled_state.py). Jamming: a "
              "fresh state by yade_scripts/run.py --jam_only, the whole process (minimisation alone in brackets). "
              "RSS: the process's peak resident memory.", "",
-             "| channel | granules | state | contacts | µs of CPU per granule-step | no prefetch | µs of wall time, "
+             "| channel | granules | state | contacts | µs of CPU per granule-step | before | µs of wall time, "
              "the step | steps | peak RSS (MB) | jamming (s) | its peak RSS (MB) |",
              "|" + "---|" * 11]
     for _, r in table.iterrows():
@@ -184,15 +190,17 @@ def markdown(table, a):
                      f"({r.spread_no_prefetch:.0%}) | {r.us_per_granule_step:.3f} | {int(r.steps)} | {r.rss_mb:.0f} | "
                      f"{jam} | {jam_rss} |")
     lines += ["", "Cost per step ~ N^b (least squares of log cost against log N, the base channel and each shape's):", "",
-              "| shape | b, the step | b, no prefetch | largest / smallest µs per granule-step, the step |", "|---|---|---|---|"]
+              "| shape | b, the step | b, before | largest / smallest µs per granule-step, the step | before |",
+              "|---|---|---|---|---|"]
     for shape in ("wider", "longer"):
         mine = table[(table["shape"] == shape) | (table["shape"] == "both")]
         ratio = mine.cpu_us_per_granule_step.max() / mine.cpu_us_per_granule_step.min()
+        before = mine.cpu_us_per_granule_step_no_prefetch.max() / mine.cpu_us_per_granule_step_no_prefetch.min()
         lines.append(f"| {shape} | {exponent(table, shape, 'cpu_us_per_granule_step'):.3f} | "
-                     f"{exponent(table, shape, 'cpu_us_per_granule_step_no_prefetch'):.3f} | {ratio:.2f} |")
-    share = table.iloc[-1].engine_share
-    lines += ["", f"Where the step goes at {int(table.iloc[-1].granules)} granules (YADE's engine timers, with the "
-              "prefetch): " + ", ".join(f"{k} {v:.0%}" for k, v in share.items()) + "."]
+                     f"{exponent(table, shape, 'cpu_us_per_granule_step_no_prefetch'):.3f} | {ratio:.2f} | {before:.2f} |")
+    for _, r in table.iloc[[0, -1]].iterrows():
+        lines += ["", f"Where the step goes at {int(r.granules)} granules (YADE's engine timers, the step): "
+                  + ", ".join(f"{k} {v:.0%}" for k, v in r.engine_share.items()) + "."]
     return "\n".join(lines) + "\n"
 
 
@@ -200,7 +208,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(prog="python3 -m benchmarks.scaling", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--repeats", type=int, default=3,
-                   help="rounds over all sizes, with and without the prefetch, interleaved; each keeps its fastest")
+                   help="rounds over all sizes, the step and the one before, interleaved; each keeps its fastest")
     p.add_argument("--jam-up-to", type=int, default=5500,
                    help="jam fresh states of the channels up to this many granules for the jamming column")
     a = p.parse_args(argv)

@@ -1,11 +1,12 @@
 """Time YADE steps of an impact from a cached state, without recording. Runs inside YADE.
 
     bin/yade -n -jT -x benchmarks/yade_steps.py STATE_DIR LAW STEPS OUT.json [--probe PERIOD]
-        [--standard-step] [--verlet FACTOR]
+        [--standard-step] [--verlet FACTOR] [--prefetch DISTANCE]
 LAW: brake (the plugin), elastic (its Hertz switch), mindlin (YADE's own Hertz-Mindlin, no friction).
 --probe: add the impact run's ImpactProbe, checking the critical step every PERIOD steps (0: the
 probe sums the piston work only). --standard-step: YADE's own geometry functors and integrator
 (Ig2_*_ScGeom, NewtonIntegrator) instead of the scenes' lean ones, the step before the lean one.
+--prefetch: the interaction loop's prefetch distance (0: none there nor in the integrator).
 --verlet: the collider's Verlet distance as this fraction of the smallest radius (YADE's default 0.5).
 Writes steps/s of wall and of CPU time, the engines' seconds, and how many interactions the
 interaction loop visits per step (real contacts and the collider's potential ones).
@@ -50,7 +51,8 @@ def main(argv):
     p.add_argument("--standard-step", action="store_true")
     p.add_argument("--verlet", type=float, default=None)
     p.add_argument("--prefetch", type=int, default=PREFETCH_DISTANCE,
-                   help="interactions ahead that the loop's memory is fetched (0: no prefetch)")
+                   help="interactions ahead that the loop's memory is fetched (0: no prefetch, in the "
+                        "interaction loop nor in the integrator)")
     a = p.parse_args(argv)
     load_state(a.state_dir)
     if a.standard_step:
@@ -60,6 +62,8 @@ def main(argv):
     else:
         brake_law().elastic = (a.law == "elastic")
     prefetch_interactions(distance=a.prefetch)
+    if a.prefetch == 0:
+        scene.newton().prefetchDistance = 0
     if a.verlet is not None:
         collider().verletDist = -a.verlet  # negative: a fraction of the smallest radius
     scene.newton().damping = 0.0

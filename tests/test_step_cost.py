@@ -19,6 +19,7 @@ def results(tmp_path_factory):
 
 def test_the_scenes_loop_prefetches_and_the_switch_keeps_one_callback(results):
     assert results["0"]["built"] == [["InteractionPrefetch", 16]]  # scene.build gives it
+    assert results["0"]["newton_default"] == 8
     assert results["0"]["callbacks"] == []
     for d in DISTANCES:
         assert results[d]["callbacks"] == [["InteractionPrefetch", int(d)]]

@@ -14,9 +14,6 @@ YADE_PLUGIN((SphereNewtonIntegrator));
 CREATE_LOGGER(SphereNewtonIntegrator);
 
 namespace {
-	// bodies ahead of the loop whose memory is fetched
-	constexpr long PREFETCH_DISTANCE = 8;
-
 	// the state and bound of a body (already in the cache), what moveBody reads
 	template <typename T> void prefetchObject(const T* object)
 	{
@@ -113,12 +110,13 @@ void SphereNewtonIntegrator::action()
 	const bool   redirect = scene->bodies->useRedirection;
 	const long   n        = long(redirect ? real.size() : body.size());
 	const auto   bodyAt   = [&](long k) { return body[redirect ? real[k] : k].get(); };
+	const long   ahead    = prefetchDistance;
 #ifdef YADE_OPENMP
 #pragma omp parallel for
 #endif
 	for (long k = 0; k < n; k++) {
-		if (k + 2 * PREFETCH_DISTANCE < n) __builtin_prefetch(bodyAt(k + 2 * PREFETCH_DISTANCE));
-		if (k + PREFETCH_DISTANCE < n) prefetchState(bodyAt(k + PREFETCH_DISTANCE));
+		if (ahead > 0 && k + 2 * ahead < n) __builtin_prefetch(bodyAt(k + 2 * ahead));
+		if (ahead > 0 && k + ahead < n) prefetchState(bodyAt(k + ahead));
 		const shared_ptr<Body>& b = body[redirect ? real[k] : k];
 		if (!b) continue;
 		if (mask > 0 && !b->maskCompatible(mask)) continue;

@@ -1,5 +1,5 @@
-"""Short impacts on a small random channel (tests/yade_drivers/lean_step.py's), with the interaction
-loop's prefetch at several distances and without it, from the same start: every body's and
+"""Short impacts on a small random channel (tests/yade_drivers/lean_step.py's), with the memory
+prefetch of the interaction loop and of the integrator at several distances and without either, from the same start: every body's and
 contact's numbers, and the contacts a brute-force search finds on the last positions, to a JSON file.
 
     bin/yade -n -x tests/yade_drivers/prefetch.py OUT.json
@@ -44,6 +44,7 @@ def impact(distance):
     built = callbacks()
     prefetch_interactions(distance=distance)
     prefetch_interactions(distance=distance)  # twice: still one callback
+    scene.newton().prefetchDistance = distance // 2  # the integrator's too (0: none)
     velocities = np.random.default_rng(7).uniform(-3.0, 3.0, (len(O.bodies), 2))  # contacts made and broken
     for body in O.bodies:
         if body.id >= scene.FIRST_GRANULE:
@@ -54,7 +55,7 @@ def impact(distance):
     g = scene.granule_arrays()
     law = brake_law()
     real = sorted([i.id1, i.id2] for i in O.interactions if i.isReal and min(i.id1, i.id2) >= scene.FIRST_GRANULE)
-    return {"built": built, "callbacks": callbacks(), "pos": g.pos.tolist(), "vel": g.vel.tolist(),
+    return {"built": built, "newton_default": type(scene.newton())().prefetchDistance, "callbacks": callbacks(), "pos": g.pos.tolist(), "vel": g.vel.tolist(),
             "force": g.force.tolist(), "contacts": law.contactArrays(), "plastic": law.totalPlasticDissipation(),
             "granule_contacts": real, "brute_force": brute_force_contacts(g.pos, g.radius),
             "visited": len(O.interactions)}
