@@ -28,14 +28,15 @@ RUN_QUANTITIES = ("v_s", "dEp_over_W", "dynamic_pressure")
 Z_AGREE = 2.0
 
 
-def compare(table: pd.DataFrame, by: list[str], quantities) -> pd.DataFrame:
-    """One row per group and quantity: each method's mean +- sem (n), the difference and z."""
+def compare(table: pd.DataFrame, by: list[str], quantities, methods=("hydrostatic", "isotropic")) -> pd.DataFrame:
+    """One row per group and quantity: each method's mean +- sem (n), the difference and z (the
+    first method's columns are named hydrostatic, the second's isotropic)."""
     rows = []
     for key, group in table.groupby(by):
-        methods = group.set_index("jam")
-        if not {"hydrostatic", "isotropic"} <= set(methods.index):
+        present = group.set_index("jam")
+        if not set(methods) <= set(present.index):
             continue
-        h, i = methods.loc["hydrostatic"], methods.loc["isotropic"]
+        h, i = present.loc[methods[0]], present.loc[methods[1]]
         for q in quantities:
             diff = h[f"{q}_mean"] - i[f"{q}_mean"]
             sem = float(np.hypot(h[f"{q}_sem"], i[f"{q}_sem"]))
@@ -43,7 +44,7 @@ def compare(table: pd.DataFrame, by: list[str], quantities) -> pd.DataFrame:
                 z = diff / sem
             else:  # no spread: agreement only if equal (the elastic law dissipates nothing)
                 z = 0.0 if diff == 0 else np.inf
-            rows.append({**dict(zip(by, key)), "quantity": q,
+            rows.append({**dict(zip(by, key if isinstance(key, tuple) else (key,))), "quantity": q,
                          "hydrostatic": h[f"{q}_mean"], "hydrostatic_sem": h[f"{q}_sem"], "n_h": h[f"{q}_n"],
                          "isotropic": i[f"{q}_mean"], "isotropic_sem": i[f"{q}_sem"], "n_i": i[f"{q}_n"],
                          "difference": diff, "relative": diff / i[f"{q}_mean"] if i[f"{q}_mean"] else 0.0,

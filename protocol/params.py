@@ -18,7 +18,7 @@ from protocol import study
 
 LAWS = ("hertz", "brake")
 #: How the elastic packing is jammed (yade_scripts/packing.py, docs/jamming.md); the first is the default.
-JAM_METHODS = ("hydrostatic", "isotropic")
+JAM_METHODS = ("hydrostatic", "isotropic", "segmented")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -109,6 +109,54 @@ def test_enthalpy_gradient_is_its_derivative_box_included():
         assert fd == pytest.approx(g[i], rel=1e-5, abs=1e-6 * np.abs(g).max()), i
 
 
+def brute_force_pairs(xy, radii, skin):
+    """Every pair (i < j) closer than R_i + R_j + skin, by looking at all n (n - 1) / 2 of them."""
+    i, j = np.triu_indices(len(radii), 1)
+    close = np.hypot(*(xy[j] - xy[i]).T) < radii[i] + radii[j] + skin
+    return {(int(a), int(b)) for a, b in zip(i[close], j[close])}
+
+
+@pytest.mark.parametrize("x_left", [0.0, 0.03])
+def test_cell_list_finds_exactly_the_pairs_of_a_brute_force_search(x_left):
+    """The minimiser's cell list against all pairs, on a random fill squeezed into a box whose left
+    wall has moved in (the frame of a jam under way), a skin as the minimiser's and a wider one;
+    each pair once, as i < j, in ascending i."""
+    from yade_scripts import minimiser
+    p = pk.random_fill(small_channel(seed=7)).scaled(0.96)
+    p.xy[:, 0] += x_left - p.x_left  # the box no longer starts at x = 0
+    for skin in (0.2 * p.radii.min(), 3 * p.radii.max()):
+        pairs = minimiser.candidate_pairs(p.xy, p.radii, skin, x_left, p.y_top)
+        assert np.all(pairs[:, 0] < pairs[:, 1]) and np.all(np.diff(pairs[:, 0]) >= 0)
+        found = {(int(a), int(b)) for a, b in pairs}
+        assert len(found) == len(pairs) and found == brute_force_pairs(p.xy, p.radii, skin)
+
+
+def assert_force_balance(packing, P0):
+    """The net force on every granule and on the two free walls (the wall's push P0 W D against the
+    granules' force on it, the granules carried with the box), recomputed by numpy's energy (its own
+    neighbour search, cKDTree): at most the jam's force tolerance (the minimiser's stopping rule,
+    checked from outside)."""
+    tol = pk.FORCE_TOLERANCE * P0 * packing.depth**2
+    e = pk.HertzEnergy(packing.radii, BRASS)
+    e.update_pairs(packing.xy, 0.2 * packing.radii.min())
+    walls = (packing.x_left, packing.x_right, packing.y_top)
+    _, grad = e.energy_and_gradient(packing.xy.ravel(), walls)
+    g = grad.reshape(-1, 2)
+    assert np.abs(g).max() <= tol
+    F = e.wall_forces(packing.xy, walls)
+    L, W, D = packing.length, packing.y_top, packing.depth
+    carried_x = -np.sum(g[:, 0] * (packing.x_right - packing.xy[:, 0])) / L  # dU/dL, granules in the box's frame
+    carried_y = np.sum(g[:, 1] * packing.xy[:, 1]) / W
+    assert abs(carried_x - F[0] + P0 * W * D) <= tol
+    assert abs(carried_y - F[3] + P0 * L * D) <= tol
+    # and so each wall pair carries P0 to a few parts in 1e7
+    assert F[0] / (W * D) == pytest.approx(P0, rel=1e-6) and F[3] / (L * D) == pytest.approx(P0, rel=1e-6)
+
+
+def test_jammed_state_is_in_force_balance_by_an_independent_energy(jammed):
+    assert_force_balance(jammed[0], 100e3)
+
+
 @pytest.fixture(scope="module")
 def jammed():
     return pk.jam(pk.random_fill(small_channel()), BRASS, 100e3, log=lambda _: None)
@@ -136,6 +184,28 @@ def test_jam_reaches_the_target_pressure_in_force_balance(jammed):
 def test_the_same_fill_jams_to_the_same_state_bit_for_bit(jammed):
     again, _ = pk.jam(pk.random_fill(small_channel()), BRASS, 100e3, log=lambda _: None)
     assert np.array_equal(again.xy, jammed[0].xy) and again.x_left == jammed[0].x_left
+
+
+def test_segmented_jam_of_one_piece_is_the_hydrostatic_state_bit_for_bit(jammed):
+    """A channel of fewer than 1.5 SEGMENT_GRANULES (the study's) is one piece: today's state."""
+    again, report = pk.jam(pk.random_fill(small_channel()), BRASS, 100e3, log=lambda _: None, method="segmented")
+    assert np.array_equal(again.xy, jammed[0].xy) and again.x_left == jammed[0].x_left
+    assert again.y_top == jammed[0].y_top and "segments" not in report
+
+
+def test_segmented_jam_of_three_pieces_reaches_P0_in_force_balance(monkeypatch):
+    """Cut into three pieces, jammed apart, put end to end and relaxed whole: each wall pair at P0,
+    every granule kept in its place in the arrays, inside the box, in force balance."""
+    monkeypatch.setattr(pk, "SEGMENT_GRANULES", 100)
+    fill = pk.random_fill(small_channel())
+    radii = fill.radii.copy()
+    packing, report = pk.jam(fill, BRASS, 100e3, log=lambda _: None, method="segmented")
+    assert report["segments"] == 3 and report["minimisations"] == 3 * 3 + 1
+    assert report["sigma_xx"] == pytest.approx(100e3, rel=0.005) and report["sigma_yy"] == pytest.approx(100e3, rel=0.005)
+    assert np.array_equal(packing.radii, radii) and packing.x_right == small_channel().length
+    inside = (packing.xy[:, 0] > packing.x_left) & (packing.xy[:, 0] < packing.x_right)
+    assert inside.all() and (packing.xy[:, 1] > 0).all() and (packing.xy[:, 1] < packing.y_top).all()
+    assert_force_balance(packing, 100e3)
 
 
 def test_jam_only_moves_the_top_and_left_walls_and_compresses(jammed):

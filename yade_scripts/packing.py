@@ -12,6 +12,7 @@ x = length; y across, from the bottom wall at y = 0 to the top wall at y_top. SI
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -236,7 +237,8 @@ def jam(packing: Packing, material: Material, P0: float, rel_tol: float = 0.005,
         raise ValueError(f"unknown jamming method {method!r}: choose one of {', '.join(JAM_METHODS)}")
     energy = HertzEnergy(packing.radii, material)
     force_tol = FORCE_TOLERANCE * P0 * packing.depth**2
-    jammer = jam_hydrostatic if method == "hydrostatic" else jam_isotropic
+    jammer = {"hydrostatic": jam_hydrostatic, "isotropic": jam_isotropic,
+              "segmented": functools.partial(jam_segmented, material=material)}[method]
     base, work = jammer(packing, energy, P0, force_tol, rel_tol, log)
     energy.update_pairs(base.xy, 0.2 * base.radii.min())
     P, sxx, syy = pressure(base, energy)
@@ -258,13 +260,57 @@ def jam_hydrostatic(packing, energy, P0, force_tol, rel_tol, log):
         residual, more = minimise_compiled(jammed, energy, force_tol * P / P0, P_box=P)
         evals += more
         minimisations += 1
+    accept(jammed, energy, P0, residual, force_tol, rel_tol, log)
+    return jammed, {"residual_force": residual, "minimisations": minimisations, "evaluations": evals}
+
+
+def accept(jammed, energy, P0, residual, force_tol, rel_tol, log):
+    """The hydrostatic acceptance: the residual force at most force_tol, each wall pair at P0 within
+    rel_tol; raises RuntimeError otherwise."""
     P, sxx, syy = pressure(jammed, energy)
     log(f"jam: A_f {jammed.area_fraction:.6f}  sigma_xx {sxx:.6g} Pa, sigma_yy {syy:.6g} Pa "
         f"(target {P0:.6g}), residual force {residual:.3g} N")
     if not (residual <= force_tol and abs(sxx / P0 - 1) <= rel_tol and abs(syy / P0 - 1) <= rel_tol):
         raise RuntimeError(f"the enthalpy minimisation stopped short of P0 = {P0} Pa (sigma_xx {sxx:.6g}, "
                            f"sigma_yy {syy:.6g} Pa, residual force {residual:.3g} N)")
-    return jammed, {"residual_force": residual, "minimisations": minimisations, "evaluations": evals}
+
+
+#: Granules in a segment of the segmented method (about): the study's channel, jammed whole.
+SEGMENT_GRANULES = 1375
+
+
+def jam_segmented(packing, energy, P0, force_tol, rel_tol, log, material):
+    """The hydrostatic method on segments of the channel: its fill cut across into about
+    n / SEGMENT_GRANULES pieces of equal length, each jammed between walls of its own (at its own
+    L and W), then put back end to end from the right wall, each piece's width brought to their mean
+    by an affine strain, the walls between them gone, and the whole relaxed at P0 (the enthalpy,
+    left and top walls free). The plain L-BFGS spends its iterations crossing jamming, and they
+    grow with N: pieces of fixed size cost N / SEGMENT_GRANULES times one piece. A channel of one
+    piece (the study's) is jammed by jam_hydrostatic alone: the same state bit for bit."""
+    pieces = max(1, round(len(packing.radii) / SEGMENT_GRANULES))
+    if pieces == 1:
+        return jam_hydrostatic(packing, energy, P0, force_tol, rel_tol, log)
+    cuts = packing.x_left + packing.length * np.arange(pieces + 1) / pieces
+    cell = np.clip(np.searchsorted(cuts, packing.xy[:, 0], side="right") - 1, 0, pieces - 1)
+    jammed, evals, minimisations = [], 0, 0
+    for k in range(pieces):
+        own = np.flatnonzero(cell == k)
+        piece = Packing(packing.xy[own] - [cuts[k], 0.0], packing.radii[own], 0.0, cuts[k + 1] - cuts[k], packing.y_top)
+        piece, work = jam_hydrostatic(piece, HertzEnergy(piece.radii, material), P0, force_tol, rel_tol, log)
+        jammed.append((own, piece))
+        evals += work["evaluations"]
+        minimisations += work["minimisations"]
+    width = float(np.mean([piece.y_top for _, piece in jammed]))
+    xy, right = np.empty_like(packing.xy), packing.x_right
+    for own, piece in reversed(jammed):  # from the right wall, which stays
+        xy[own, 0] = piece.xy[:, 0] - piece.x_right + right
+        xy[own, 1] = piece.xy[:, 1] * (width / piece.y_top)
+        right -= piece.length
+    whole = Packing(xy, packing.radii, right, packing.x_right, width)
+    residual, more = minimise_compiled(whole, energy, force_tol, P_box=P0)
+    accept(whole, energy, P0, residual, force_tol, rel_tol, log)
+    return whole, {"residual_force": residual, "minimisations": minimisations + 1,
+                   "evaluations": evals + more, "segments": pieces}
 
 
 def jam_isotropic(packing, energy, P0, force_tol, rel_tol, log):
