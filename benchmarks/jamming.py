@@ -7,7 +7,8 @@ state by the default (hydrostatic) method through YADE, as a campaign makes it (
 relaxation, switch to Brake, save): wall time of the process and of its parts. Then the cost
 against the channel's size (default method, P0 = 102 kPa, one core): the fill and each of the
 jam's minimisations (time, energy evaluations, time per evaluation) for channels of 1,375 to
-22,000 granules in proportion to their area, and the exponent of time against N.
+22,000 granules in proportion to their area, and the exponent of time against N (the default
+method's jam of 22,000 granules alone takes about an hour on an idle core: --sizes to choose).
 Writes results/benchmark/jamming.{csv,md} and jamming_size.csv.
 
     python3 -m benchmarks.jamming [--pressures 25e3,102e3,350e3] [--seed 1] [--sizes 0.4x4,0.8x4]
@@ -27,7 +28,7 @@ import pandas as pd
 
 from contact_law import Material
 from yade_scripts import packing as pk
-from protocol.params import JamParams
+from protocol.params import JAM_METHODS, JamParams
 from protocol.store import ROOT, WORK, atomic_write_text, versions
 
 
@@ -143,7 +144,7 @@ def main(argv=None):
     p.add_argument("--pressures", default="25e3,102e3,350e3")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--sizes", default=SIZES, help='channels "WxL" (m) of the size sweep, "" for none')
-    p.add_argument("--size_methods", default="segmented", help="jamming methods of the size sweep")
+    p.add_argument("--size_methods", default=JAM_METHODS[0], help="jamming methods of the size sweep")
     a = p.parse_args(argv)
     pressures = [float(v) for v in a.pressures.split(",") if v]
     sizes = [tuple(float(x) for x in v.split("x")) for v in a.sizes.split(",") if v]
