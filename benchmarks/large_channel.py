@@ -49,7 +49,28 @@ def yade(args) -> float:
     return time.perf_counter() - t0
 
 
+def lammps_twins(ydir: Path, ranks_list, rows: list[dict]) -> list[dict]:
+    """The LAMMPS twin of the YADE run ydir over each number of ranks, beside it."""
+    state_dir = Path(json.loads((ydir / "params.json").read_text())["state_dir"])
+    for ranks in ranks_list:
+        print(f"large_channel: LAMMPS over {ranks} rank(s)", flush=True)
+        ldir = ydir.with_name(f"{ydir.name}~engine=lammps~ranks={ranks}")
+        t0 = time.perf_counter()
+        impact = lammps_run.Impact.twin_of(ydir)
+        done = (ldir / "params.json").exists() and json.loads((ldir / "params.json").read_text()).get("origin") == impact.origin
+        if not done:  # a twin made from this YADE run by this LAMMPS build is kept
+            lammps_run.run(state_dir, impact, ldir, launcher=lammps_run.mpirun(ranks))
+        rows.append({"engine": "LAMMPS", "ranks": ranks, "process_s": time.perf_counter() - t0, "directory": ldir})
+    return rows
+
+
 def runs(a, work: Path) -> list[dict]:
+    if a.yade_run:
+        manifest = json.loads((Path(json.loads((a.yade_run / "params.json").read_text())["state_dir"])
+                               / "manifest.json").read_text())
+        row = {"engine": "YADE", "ranks": 1, "process_s": None, "jam_s": manifest["report"].get("minimisation_time_s"),
+               "directory": a.yade_run}
+        return lammps_twins(a.yade_run, a.ranks, [row])
     channel = Channel(width=a.width, length=a.length,
                       n_granules=round(BASE.n_granules * a.width * a.length / (BASE.width * BASE.length)))
     jam = JamParams(P0=a.P0, law=a.law, channel=channel)
@@ -63,14 +84,7 @@ def runs(a, work: Path) -> list[dict]:
     yade_s = yade([*options, "--u_p", a.u_p, "--dt", dt, "--record_interval", record_interval])
     ydir = work / "runs" / impact.key(jam.key)
     rows = [{"engine": "YADE", "ranks": 1, "process_s": yade_s, "jam_s": jam_s, "directory": ydir}]
-    state_dir = work / "states" / jam.key
-    for ranks in a.ranks:
-        print(f"large_channel: LAMMPS over {ranks} rank(s)", flush=True)
-        ldir = ydir.with_name(f"{ydir.name}~engine=lammps~ranks={ranks}")
-        t0 = time.perf_counter()
-        lammps_run.run(state_dir, lammps_run.Impact.twin_of(ydir), ldir, launcher=lammps_run.mpirun(ranks))
-        rows.append({"engine": "LAMMPS", "ranks": ranks, "process_s": time.perf_counter() - t0, "directory": ldir})
-    return rows
+    return lammps_twins(ydir, a.ranks, rows)
 
 
 def table(rows) -> pd.DataFrame:
@@ -108,12 +122,16 @@ def figure(t: pd.DataFrame, out: Path):
     plt.close(fig)
 
 
-def report(t: pd.DataFrame, a, out: Path) -> str:
-    dt, record_interval = band_of(a.u_p)
-    lines = [f"# A channel of {a.width:g} m x {a.length:g} m ({int(t.granules.iloc[0])} granules)", "",
-             f"{a.law}, P0 = {a.P0 / 1e3:g} kPa, u_p = {a.u_p:g} m/s, dt = {dt:g} s, recorded every {record_interval:g} s; "
-             f"jammed by the project in {t.jam_s.dropna().iloc[0]:.0f} s (one core). Machine: {os.cpu_count()} cores; "
-             f"{versions()}. `python3 -m benchmarks.large_channel`, {time.strftime('%Y-%m-%d')}.", "",
+def report(t: pd.DataFrame, out: Path) -> str:
+    yade_run = RunDirectory(Path(t[t.engine == "YADE"].directory.iloc[0]))
+    params, imp = yade_run.params, yade_run.params["impact"]
+    ch = params["state"]["channel"]
+    jam_s = t.jam_s.dropna()
+    lines = [f"# A channel of {ch['width']:g} m x {ch['length']:g} m ({int(t.granules.iloc[0])} granules)", "",
+             f"{params['law']}, P0 = {params['state']['P0'] / 1e3:g} kPa (jammed by the {params['state']['method']} method"
+             + (f", minimisation {jam_s.iloc[0]:.0f} s on one core" if len(jam_s) else "") + f"), u_p = {imp['u_p']:g} m/s, "
+             f"dt = {imp['dt']:g} s, recorded every {imp['record_interval']:g} s. Machine: {os.cpu_count()} cores; "
+             f"versions {json.dumps(versions())}. `python3 -m benchmarks.large_channel`, {time.strftime('%Y-%m-%d')}.", "",
              "| engine | ranks | wall time (s) | steps/s | granule-steps/s | vs LAMMPS 1 rank | " + " | ".join(QUANTITIES) + " |",
              "|---|---|---|---|---|---|" + "---|" * len(QUANTITIES)]
     for r in t.itertuples():
@@ -134,6 +152,7 @@ def main(argv=None):
     p.add_argument("--u_p", type=float, default=10.0)
     p.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
     p.add_argument("--out", type=Path, default=WORK / "results" / "benchmark")
+    p.add_argument("--yade_run", type=Path, help="a finished YADE run of the large channel: only its LAMMPS twins are run")
     a = p.parse_args(argv)
     try:
         lammps_run.lammps_binary()
@@ -143,7 +162,7 @@ def main(argv=None):
     t = table(runs(a, WORK))
     atomic_write_text(a.out / "large_channel.csv", t.to_csv(index=False))
     figure(t, a.out / "large_channel.png")
-    atomic_write_text(a.out / "large_channel.md", report(t, a, a.out))
+    atomic_write_text(a.out / "large_channel.md", report(t, a.out))
     print(f"large_channel: {a.out / 'large_channel.md'}")
 
 

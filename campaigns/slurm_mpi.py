@@ -22,7 +22,8 @@ from pathlib import Path
 from protocol.params import ImpactParams
 from protocol.store import ROOT, WORK, atomic_write_text
 
-#: a LAMMPS rank of the 22,000-granule channel held 0.1 GB; the limits leave room for ten times that
+#: LAMMPS allocated 8.8 MB for the 22,000-granule channel on one rank (its log, 2026-12-17); the limits
+#: leave room for channels a hundred times larger and for the job's Python, which reads the records
 DEFAULTS = {"time": "2:00:00", "mem_per_cpu": "2G", "mpi": "pmix"}
 
 

@@ -350,8 +350,10 @@ def run_lammps(directory: Path, launcher=()) -> float:
 
 
 def mpirun(ranks: int) -> list[str]:
-    """The launcher of `ranks` MPI ranks on this machine (none for one)."""
-    return [] if ranks <= 1 else ["mpirun", "--oversubscribe", "-np", str(ranks)]
+    """The launcher of `ranks` MPI ranks on this machine (none for one). OpenMPI refuses root
+    unless told (a container's or CI's root): then it is told."""
+    root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
+    return [] if ranks <= 1 else ["mpirun", *root, "--oversubscribe", "-np", str(ranks)]
 
 
 def run(state_dir: Path, impact: Impact, out_dir: Path, launcher=(), log=print) -> dict:
