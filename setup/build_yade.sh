@@ -24,35 +24,8 @@ if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$config" ]; then
 fi
 mkdir -p "$root"
 
-# 1. the source: Debian's orig tarball of trixie, fetched with an apt configuration of its own so the
-#    machine's sources stay untouched. The .dsc and Debian diff are not served here: apt exits non-zero,
-#    so the tarball and its SHA-256 decide.
-if [ ! -f "$root/$tarball" ] || ! echo "$sha256  $root/$tarball" | sha256sum -c --status; then
-    rm -f "$root/$tarball"
-    apt_dir=$(mktemp -d)
-    trap 'rm -rf "$apt_dir"' EXIT
-    mkdir -p "$apt_dir/lists/partial"
-    echo "deb-src http://deb.debian.org/debian trixie main" > "$apt_dir/sources.list"
-    apt_opts=(-o Dir::Etc::SourceList="$apt_dir/sources.list" -o Dir::Etc::SourceParts=/dev/null
-              -o Dir::State::Lists="$apt_dir/lists" -o APT::Sandbox::User=root)
-    echo "setup: fetching $tarball from Debian's trixie source index"
-    apt-get "${apt_opts[@]}" -qq update || true
-    (cd "$apt_dir" && apt-get "${apt_opts[@]}" -qq source --download-only "yade=$debian_version" >/dev/null 2>&1 || true)
-    # a later Debian revision ships the same orig tarball: try the current one too (the SHA-256 decides)
-    [ -f "$apt_dir/$tarball" ] || (cd "$apt_dir" && apt-get "${apt_opts[@]}" -qq source --download-only yade >/dev/null 2>&1 || true)
-    if [ ! -f "$apt_dir/$tarball" ]; then
-        echo "setup: ERROR: could not download $tarball (deb-src trixie, yade=$debian_version)." >&2
-        echo "       Is deb.debian.org reachable? Place the tarball at $root/$tarball to build offline." >&2
-        exit 1
-    fi
-    mv "$apt_dir/$tarball" "$root/$tarball"
-fi
-if ! echo "$sha256  $root/$tarball" | sha256sum -c --status; then
-    echo "setup: ERROR: $root/$tarball has SHA-256 $(sha256sum "$root/$tarball" | cut -d' ' -f1)," >&2
-    echo "       expected $sha256 (Debian's Sources index). Refusing to build from it." >&2
-    exit 1
-fi
-echo "setup: $tarball verified (SHA-256 $sha256)"
+# 1. the source: Debian trixie's orig tarball, verified (setup/fetch_debian_source.sh)
+"$(dirname "$0")/fetch_debian_source.sh" yade "$debian_version" "$tarball" "$sha256" "$root"
 
 rm -rf "$root/src"
 mkdir -p "$root/src"
