@@ -51,15 +51,11 @@ def yade(args) -> float:
 
 def lammps_twins(ydir: Path, ranks_list, rows: list[dict]) -> list[dict]:
     """The LAMMPS twin of the YADE run ydir over each number of ranks, beside it."""
-    state_dir = Path(json.loads((ydir / "params.json").read_text())["state_dir"])
     for ranks in ranks_list:
         print(f"large_channel: LAMMPS over {ranks} rank(s)", flush=True)
         ldir = ydir.with_name(f"{ydir.name}~engine=lammps~ranks={ranks}")
         t0 = time.perf_counter()
-        impact = lammps_run.Impact.twin_of(ydir)
-        done = (ldir / "params.json").exists() and json.loads((ldir / "params.json").read_text()).get("origin") == impact.origin
-        if not done:  # a twin made from this YADE run by this LAMMPS build is kept
-            lammps_run.run(state_dir, impact, ldir, launcher=lammps_run.mpirun(ranks))
+        lammps_run.twin(ydir, ldir, launcher=lammps_run.mpirun(ranks))
         rows.append({"engine": "LAMMPS", "ranks": ranks, "process_s": time.perf_counter() - t0, "directory": ldir})
     return rows
 
@@ -154,10 +150,7 @@ def main(argv=None):
     p.add_argument("--out", type=Path, default=WORK / "results" / "benchmark")
     p.add_argument("--yade_run", type=Path, help="a finished YADE run of the large channel: only its LAMMPS twins are run")
     a = p.parse_args(argv)
-    try:
-        lammps_run.lammps_binary()
-    except lammps_run.EngineMissing as missing:
-        raise SystemExit(f"large_channel: {missing}")
+    lammps_run.require_lammps("large_channel")
     a.out.mkdir(parents=True, exist_ok=True)
     t = table(runs(a, WORK))
     atomic_write_text(a.out / "large_channel.csv", t.to_csv(index=False))

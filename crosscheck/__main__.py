@@ -44,23 +44,11 @@ def yade_run(jam: JamParams, impact: ImpactParams, work: Path) -> Path:
     return directory
 
 
-def lammps_twin(ydir: Path, log=print) -> Path:
-    """The LAMMPS run of the YADE run ydir, beside it (out of git): reused when it was made from this
-    YADE summary by this LAMMPS build."""
-    ldir = ydir.with_name(f"{ydir.name}~engine=lammps")
-    origin = lammps_run.origin_of(ydir)
-    if (ldir / "summary.json").exists() and json.loads((ldir / "params.json").read_text()).get("origin") == origin:
-        return ldir
-    state_dir = Path(json.loads((ydir / "params.json").read_text())["state_dir"])
-    lammps_run.run(state_dir, lammps_run.Impact.twin_of(ydir), ldir, log=log)
-    return ldir
-
-
 def case(law, P0, u_p, dt, channel: Channel, a, work):
     jam = JamParams(P0=P0, law=law, channel=channel)
     impact = ImpactParams(u_p=u_p, dt=dt, record_interval=a.record_interval, far_zone=a.far_zone)
     ydir = yade_run(jam, impact, work)
-    return ydir, lammps_twin(ydir)
+    return ydir, lammps_run.twin(ydir, ydir.with_name(f"{ydir.name}~engine=lammps"))  # beside it, out of git
 
 
 def main(argv=None):
@@ -77,10 +65,7 @@ def main(argv=None):
         p.add_argument(f"--{name}", type=float, default=getattr(ImpactParams, name))
     p.add_argument("--out", default=None, help="default: results/crosscheck")
     a = p.parse_args(argv)
-    try:
-        lammps_run.lammps_binary()
-    except lammps_run.EngineMissing as missing:
-        raise SystemExit(f"crosscheck: {missing}")
+    lammps_run.require_lammps("crosscheck")
     if not YADE.exists():
         raise SystemExit(f"crosscheck: YADE is not set up ({YADE.relative_to(ROOT)} is missing): run `make setup`")
     work = WORK

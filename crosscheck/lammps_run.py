@@ -53,6 +53,14 @@ def lammps_binary() -> Path:
     return LMP
 
 
+def require_lammps(program: str) -> Path:
+    """lammps_binary(), or the command `program` ends with its one-line message."""
+    try:
+        return lammps_binary()
+    except EngineMissing as missing:
+        raise SystemExit(f"{program}: {missing}")
+
+
 def origin_of(yade_run_dir: Path) -> str:
     """What a LAMMPS twin of a YADE run is made from: that run's summary and this LAMMPS build
     (its stamp: version, options and the law's sources), as one SHA-256."""
@@ -378,6 +386,18 @@ def run(state_dir: Path, impact: Impact, out_dir: Path, launcher=(), log=print) 
     return summary
 
 
+def twin(yade_run_dir: Path, out_dir: Path, launcher=(), log=print) -> Path:
+    """The LAMMPS twin of a YADE run in out_dir, from that run's state: kept when it is complete and
+    was made from this YADE summary by this LAMMPS build, made again otherwise."""
+    impact = Impact.twin_of(yade_run_dir)
+    params = out_dir / "params.json"
+    if (out_dir / "summary.json").exists() and json.loads(params.read_text()).get("origin") == impact.origin:
+        return out_dir
+    state_dir = Path(json.loads((yade_run_dir / "params.json").read_text())["state_dir"])
+    run(state_dir, impact, out_dir, launcher=launcher, log=log)
+    return out_dir
+
+
 def prepare(work: Path, network: dict, impact: Impact) -> bool:
     """The data file, the state's contact histories (Brake) and the input; whether a history was given."""
     write_data(network, work / "data.lmp")
@@ -450,10 +470,7 @@ def main(argv=None):
     p.add_argument("--record_interval", type=float, default=ImpactParams.record_interval)
     p.add_argument("--launcher", default="", help="the MPI launcher and its options, e.g. 'srun' or 'mpirun -np 2'")
     a = p.parse_args(argv)
-    try:
-        lammps_binary()
-    except EngineMissing as missing:
-        raise SystemExit(f"lammps_run: {missing}")
+    require_lammps("lammps_run")
     if not (a.state_dir / "manifest.json").exists():
         raise SystemExit(f"lammps_run: {a.state_dir}: not a jammed state (no manifest.json): jam it with "
                          "yade_scripts/run.py --jam_only")
