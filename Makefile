@@ -47,7 +47,7 @@ deps:
 yade: $(YADE_STAMP)
 
 # the script itself decides whether the cached build matches its configuration (exits at once if so)
-$(YADE_STAMP): setup/build_yade.sh | deps
+$(YADE_STAMP): setup/build_yade.sh setup/yade_sources.py | deps
 	@setup/build_yade.sh "$(YADE_CACHE)"
 
 lammps: $(LMP)

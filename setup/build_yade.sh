@@ -8,16 +8,21 @@ version=2025.2.0
 debian_version=2025.2.0-1
 sha256=42702372251bf5e8f07a364bdf30533a1318947e4db90435b1f89293dc029156
 tarball=yade_${version}.orig.tar.bz2
-cmake_options=(-DDISABLE_ALL=ON -DENABLE_OPENMP=ON -DENABLE_LOGGER=ON -DCMAKE_BUILD_TYPE=Release)
+# No boost::log: its headers are in every source, and YADE compiles each source that makes a logger
+# of its own outside the unity batches; without it LOG_WARN and LOG_ERROR still print.
+cmake_options=(-DDISABLE_ALL=ON -DENABLE_OPENMP=ON -DENABLE_LOGGER=OFF -DCMAKE_BUILD_TYPE=Release)
 # How fast YADE builds, not what it is: YADE's documented unity build (sources compiled in batches
 # of 18, sharing the parse of the boost and Eigen headers) took 944 s instead of 2,685 s on 2 cores
 # and gives bitwise the same runs and the same steps/s (README, "Set-up"), so it stays out of the
 # stamp: a cache built without it is kept.
 build_speed_options=(-DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=18)
 
+# Only the plugins the project's scenes use (setup/yade_sources.py chooses them): part of what YADE
+# is, so the chooser's hash is in the stamp.
+chooser=$(dirname "$0")/yade_sources.py
 root=$cache/yade-$version
 stamp=$root/install/.setup-complete
-config="version=$version sha256=$sha256 options=${cmake_options[*]}"
+config="version=$version sha256=$sha256 options=${cmake_options[*]} sources=$(sha256sum "$chooser" | cut -c1-16)"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$config" ]; then
     echo "setup: YADE $version already built in $root/install"
     exit 0
@@ -30,6 +35,12 @@ mkdir -p "$root"
 rm -rf "$root/src"
 mkdir -p "$root/src"
 tar -xjf "$root/$tarball" -C "$root/src" --strip-components=1
+pruned=$(/usr/bin/python3 "$chooser" "$root/src")
+(cd "$root/src" && echo "$pruned" | xargs rm -f)
+# the docstrings YADE adds at import name classes no longer built; the classes keep their own
+printf 'from . import wrapper  # noqa: F401 (docstrings of unbuilt classes removed by build_yade.sh)\n' \
+    > "$root/src/py/_extraDocs.py"
+echo "setup: building $(find "$root/src/pkg/common" "$root/src/pkg/dem" "$root/src/preprocessing/dem" -name '*.cpp' | wc -l) of YADE's plugin sources ($(echo "$pruned" | wc -l) others are not used here)"
 
 # 2. configure and build. Debian's python3 first on PATH: the default python3 here may be a pyenv one
 #    without the Debian packages, and YADE's CMake would pick it.
