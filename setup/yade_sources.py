@@ -39,8 +39,11 @@ USED = (
     "pkg/dem/NewtonIntegrator.hpp",
     "pkg/dem/ScGeom.hpp",
 )
-# registers classes declared only in headers (Sphere, Box, FrictMat, PyRunner, ForceResetter, ...)
-ALWAYS = ("pkg/common/common.cpp",)
+# what YADE itself needs: the classes declared only in headers (Sphere, Box, FrictMat, PyRunner,
+# ForceResetter, ...) are registered in common.cpp, and `import yade` makes a default engine list of
+# the collider, the sphere and facet geometries, FrictPhys and its linear law
+ALWAYS = ("pkg/common/common.cpp", "pkg/dem/Ig2_Facet_Sphere_ScGeom.hpp", "pkg/dem/ElasticContactLaw.hpp",
+          "pkg/dem/FrictPhys.hpp")
 
 INCLUDE = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]', re.M)
 
