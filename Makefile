@@ -23,6 +23,8 @@ DEFAULTS_HPP := $(BUILD)/include/BrakeDefaults.hpp
 # LAMMPS, built with Brake's law (contact_law/lammps/) into the same cache, linked into build/lammps/
 LAMMPS_ROOT  := $(YADE_CACHE)/lammps-20250204
 LAMMPS_STAMP := $(LAMMPS_ROOT)/install/.setup-complete
+# the law's arithmetic, one header for both engines (the plugin and the LAMMPS sub-model)
+LAW_HEADER   := contact_law/brake_law.hpp
 LAMMPS_LAW   := $(wildcard contact_law/lammps/*.h contact_law/lammps/*.cpp)
 LMP          := $(BUILD)/lammps/lmp
 PYTEST_ARGS  ?=
@@ -69,7 +71,7 @@ $(DEFAULTS_HPP): contact_law/materials/brass260.json contact_law/__main__.py con
 	@mkdir -p $(dir $@)
 	@$(PYTHON) -m contact_law cxx-defaults > $@
 
-$(PLUGIN): contact_law/Brake.cpp contact_law/Brake.hpp $(DEFAULTS_HPP) $(PREFIX)/.mirrored setup/build_plugin.sh
+$(PLUGIN): contact_law/Brake.cpp contact_law/Brake.hpp $(LAW_HEADER) $(DEFAULTS_HPP) $(PREFIX)/.mirrored setup/build_plugin.sh
 	@setup/build_plugin.sh $(YADE_ROOT)/build $@ contact_law/Brake.cpp $(TOP)/contact_law $(BUILD)/include
 
 $(PROBE): yade_scripts/ImpactProbe.cpp yade_scripts/ImpactProbe.hpp $(PREFIX)/.mirrored setup/build_plugin.sh

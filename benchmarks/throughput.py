@@ -65,7 +65,7 @@ def yade(state_dir, law, threads, steps, options=(), prefix=()):
 
 
 #: Function groups of a YADE step, by the symbols perf reports (first match wins).
-GROUPS = (("geometry (Ig2, ScGeom)", ("Ig2_", "ScGeom::")), ("contact law (Law2)", ("Law2_", "BrakePhys::")),
+GROUPS = (("geometry (Ig2, ScGeom)", ("Ig2_", "ScGeom::")), ("contact law (Law2)", ("Law2_", "BrakePhys::", "brake_law::")),
           ("contact physics (Ip2)", ("Ip2_",)), ("impact probe", ("ImpactProbe",)),
           ("integrator (Newton)", ("NewtonIntegrator",)), ("collider", ("Collider", "Bo1_", "Aabb")),
           ("interaction loop, forces, dispatch", ("InteractionLoop", "Dispatcher", "ForceContainer", "Interaction",

@@ -1,7 +1,6 @@
 // Brake's elastoplastic normal contact law: see Brake.hpp and docs/model.md section 2.
 
 #include "Brake.hpp"
-#include <lib/high-precision/Constants.hpp>
 #include <core/Omega.hpp>
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
@@ -23,59 +22,9 @@ void BrakeMat::check() const
 		msg << "BrakeMat." << attribute << " must " << rule << ", got " << value;
 		throw std::invalid_argument(msg.str()); // ValueError in Python
 	};
-	if (!(young > 0)) refuse("young", "be > 0 Pa", young);
-	if (!(poisson > -1 && poisson < 0.5)) refuse("poisson", "lie in (-1, 0.5)", poisson);
+	brake_law::check_elastic(young, poisson, refuse);
 	if (!(density > 0)) refuse("density", "be > 0 kg/m^3", density);
-	if (!(sigma_y > 0)) refuse("sigma_y", "be > 0 Pa", sigma_y);
-	if (!(n >= 2)) refuse("n", "be >= 2 (Meyer exponent)", n);
-	// d_p > d_y  <=>  9 p0^2 > sigma_y^2 / 0.3842, whatever R* and E*
-	const Real p0Min = sigma_y / (3 * math::sqrt(Real(BRAKE_YIELD_CONSTANT)));
-	if (!(p0 > p0Min)) refuse("p0", "exceed sigma_y/(3 sqrt(0.3842)) = " + std::to_string(double(p0Min)) + " Pa so that d_p > d_y", p0);
-}
-
-/******************** BrakePhys *********************************/
-Real BrakePhys::loading(Real dd) const
-{
-	const Real F_H = hertz(dd);
-	if (dd <= d_y) return F_H;
-	const Real S     = 1 / math::cosh((n - 1) * (dd - d_y) / (d_p - d_y));
-	const Real a     = math::sqrt((2 - S) * R_star * dd);
-	const Real blend = S * F_H + (1 - S) * plasticCoeff * math::pow(a, n);
-	// the blend alone overshoots Hertz slightly just past d_y, which would make E_p < 0 there
-	return math::min(F_H, blend);
-}
-
-Real BrakePhys::loadingWork(Real from, Real F_from, Real to, Real F_to) const
-{
-	// Panels no wider than a tenth of the lower end keep Simpson's relative error below ~1e-8 even
-	// for the large overlap increments of strong shocks; ordinary steps need a single panel.
-	const int  panels = int(math::min(Real(10000), math::max(Real(1), math::ceil((to - from) / (0.1 * from)))));
-	const Real h      = (to - from) / panels;
-	Real       sum    = F_from + F_to;
-	for (int i = 0; i < panels; i++) {
-		sum += 4 * loading(from + (i + 0.5) * h);
-		if (i > 0) sum += 2 * loading(from + i * h);
-	}
-	return sum * h / 6;
-}
-
-Real BrakePhys::loadTo(Real dd)
-{
-	const Real F_L = loading(dd);
-	if (dd <= d_y) {
-		W_L  = 0.4 * F_L * dd; // Hertz, closed form
-		d_R  = 0;
-		Rbar = R_star;
-	} else {
-		if (d_max < d_y) W_L = 0.4 * F_y * d_y + loadingWork(d_y, F_y, dd, F_L);
-		else W_L += loadingWork(d_max, F_max, dd, F_L);
-		d_R     = dd * (1 - F_L / hertz(dd));
-		Rbar    = 9 * F_L * F_L / (16 * E_star * E_star * math::pow(dd - d_R, 3));
-		yielded = true;
-	}
-	d_max = dd;
-	F_max = F_L;
-	return F_L;
+	brake_law::check_plastic(sigma_y, n, p0, refuse);
 }
 
 /******************** Ip2_BrakeMat_BrakeMat_BrakePhys *******/
@@ -116,19 +65,25 @@ void Ip2_BrakeMat_BrakeMat_BrakePhys::makePhys(const shared_ptr<Material>& b1, c
 	if (math::isinf(R1) && math::isinf(R2))
 		throw std::runtime_error("Ip2_BrakeMat_BrakeMat_BrakePhys: neither body of the contact is a Sphere, so R* is undefined.");
 
-	const BrakeMat* soft = (mat1->sigma_y <= mat2->sigma_y) ? mat1 : mat2;
+	const BrakeMat*         soft   = brake_law::first_is_softer(mat1->sigma_y, mat2->sigma_y) ? mat1 : mat2;
+	const Real              E_star = brake_law::effective_modulus(mat1->young, mat1->poisson, mat2->young, mat2->poisson);
+	const brake_law::Scales scales = brake_law::scales_of(E_star, soft->sigma_y, soft->n, soft->p0);
+	const Real              R_star = brake_law::effective_radius(R1, R2);
+	const Real              a_p    = brake_law::plastic_radius(scales, R_star);
+	const brake_law::Pair   pair   = brake_law::pair_of(scales, R_star, brake_law::plastic_coeff(scales, a_p));
+
 	shared_ptr<BrakePhys> phys(new BrakePhys());
-	phys->R_star = 1 / (1 / R1 + 1 / R2);
-	phys->E_star = 1 / ((1 - mat1->poisson * mat1->poisson) / mat1->young + (1 - mat2->poisson * mat2->poisson) / mat2->young);
-	phys->n      = soft->n;
-	phys->p0     = soft->p0;
-	phys->kno    = 4. / 3. * phys->E_star * math::sqrt(phys->R_star);
-	phys->d_y    = phys->R_star / BRAKE_YIELD_CONSTANT * math::pow(Mathr::PI * soft->sigma_y / (2 * phys->E_star), 2);
-	phys->F_y    = phys->hertz(phys->d_y);
-	phys->d_p    = math::pow(3 * Mathr::PI * soft->p0 / (2 * phys->E_star), 2) * phys->R_star;
-	phys->a_p    = math::sqrt(2 * phys->R_star * phys->d_p);
-	phys->plasticCoeff = Mathr::PI * soft->p0 / math::pow(phys->a_p, soft->n - 2);
-	phys->Rbar         = phys->R_star;
+	phys->R_star       = pair.R_star;
+	phys->E_star       = pair.E_star;
+	phys->n            = pair.n;
+	phys->p0           = scales.p0;
+	phys->kno          = pair.kno;
+	phys->d_y          = pair.d_y;
+	phys->F_y          = pair.F_y;
+	phys->d_p          = pair.d_p;
+	phys->a_p          = a_p;
+	phys->plasticCoeff = pair.plastic_coeff;
+	phys->Rbar         = R_star;
 	interaction->phys  = phys;
 }
 
@@ -142,25 +97,22 @@ bool Law2_ScGeom_BrakePhys_Brake::go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& i
 	const Real    d    = geom->penetrationDepth;
 	if (d <= 0) return false; // separation ends the contact and its history
 
-	Real F;
+	const brake_law::Pair pair = phys->pair();
+	Real                  F;
 	if (elastic) {
-		F             = phys->hertz(d);
+		F             = pair.hertz(d);
 		phys->kn      = 1.5 * phys->kno * math::sqrt(d); // 2 E* sqrt(R* d)
 		phys->yielded = d > phys->d_y;
 	} else {
-		if (d >= phys->d_max) {
-			F = phys->loadTo(d);
-			// E_p is monotone in d_max; max() only stops round-off (1e-16 F_y d_y) from running it backwards
-			const Real E_p = math::max(phys->E_p, phys->W_L - 0.4 * phys->F_max * (phys->d_max - phys->d_R));
-			const Real dE  = E_p - phys->E_p;
-			if (dE > 0) {
-				phys->E_p = E_p;
-				plasticDissipation += dE;
-				if (scene->trackEnergy) scene->energy->add(dE, "plastDissip", plastDissipIx, /*reset*/ false);
-			}
-		} else {
-			const Real gap = d - phys->d_R;
-			F              = gap > 0 ? 4. / 3. * phys->E_star * math::sqrt(phys->Rbar) * gap * math::sqrt(gap) : 0;
+		brake_law::History        history = phys->history();
+		const brake_law::Response step    = brake_law::respond(pair, d, history);
+		phys->setHistory(history);
+		F = step.F;
+		// set on the virgin curve only: the elastic switch may have cleared it since
+		if (step.virgin && brake_law::yielded(pair, history)) phys->yielded = true;
+		if (step.dE_p > 0) {
+			plasticDissipation += step.dE_p;
+			if (scene->trackEnergy) scene->energy->add(step.dE_p, "plastDissip", plastDissipIx, /*reset*/ false);
 		}
 		// unloading a yielded contact is stiffer than its plastic loading: bound the step with Hertz at d_max
 		phys->kn = 1.5 * phys->kno * math::sqrt(math::max(d, phys->d_max));

@@ -1,6 +1,7 @@
 // Brake's elastoplastic normal contact law for frictionless spheres (and flat walls), with the
-// elastic Hertz law as a switch of the same classes. Equations: docs/model.md section 2; the numpy twin in
-// contact_law/brake.py computes the same numbers and is what the tests compare against.
+// elastic Hertz law as a switch of the same classes: YADE's classes and attributes. The law's
+// arithmetic is contact_law/brake_law.hpp, shared with LAMMPS. Equations: docs/model.md section 2; the
+// numpy twin in contact_law/brake.py computes the same numbers and is what the tests compare against.
 #pragma once
 
 #include <core/Dispatching.hpp>
@@ -11,8 +12,13 @@
 #include <lib/base/openmp-accu.hpp>
 
 #include "BrakeDefaults.hpp" // generated from contact_law/brass260.json
+#include "brake_law.hpp"
+
+#include <type_traits>
 
 namespace yade { // Cannot have #include directive inside.
+
+static_assert(std::is_same<Real, double>::value, "brake_law.hpp computes in double: build YADE with YADE_REAL_BIT=64");
 
 /******************** BrakeMat *********************************/
 class BrakeMat : public ElastMat {
@@ -45,16 +51,21 @@ REGISTER_SERIALIZABLE(BrakeMat);
 class BrakePhys : public NormShearPhys {
 public:
 	virtual ~BrakePhys() = default;
-	//! Hertz force F_H(d) = 4/3 E* sqrt(R*) d^1.5.
-	Real hertz(Real d) const { return kno * d * math::sqrt(d); }
-	//! Virgin loading force F_L(d).
-	Real loading(Real d) const;
-	//! Integral of F_L between two overlaps past d_y (composite Simpson, panels no wider than a tenth of the lower end).
-	Real loadingWork(Real from, Real F_from, Real to, Real F_to) const;
-	//! Move the virgin-curve history to d >= d_max and return F_L(d).
-	Real loadTo(Real d);
+	//! The contact's constants and force laws (brake_law.hpp).
+	brake_law::Pair pair() const { return { E_star, R_star, n, kno, d_y, F_y, d_p, plasticCoeff }; }
+	//! The loading history, as brake_law advances it.
+	brake_law::History history() const { return { d_max, F_max, d_R, Rbar, W_L, E_p }; }
+	void               setHistory(const brake_law::History& h)
+	{
+		d_max = h.d_max;
+		F_max = h.F_max;
+		d_R   = h.d_R;
+		Rbar  = h.R_bar;
+		W_L   = h.W_L;
+		E_p   = h.E_p;
+	}
 	//! Elastic energy stored at the current overlap, 2/5 F (d - d_R) [J].
-	Real elasticEnergy() const { return 0.4 * F * math::max(d - d_R, Real(0)); }
+	Real elasticEnergy() const { return brake_law::elastic_energy(F, d, d_R); }
 
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR(BrakePhys,NormShearPhys,"Physics of a frictionless contact under Brake's elastoplastic law (normal force only): the constants of the pair, set by :yref:`Ip2_BrakeMat_BrakeMat_BrakePhys`, and the per-contact loading history, advanced by :yref:`Law2_ScGeom_BrakePhys_Brake`. :yref:`NormPhys.kn` holds the stiffness that bounds the stable time step: the Hertz stiffness at $\\max(d, d_{max})$, which is the elastic unloading stiffness of a yielded contact.",

@@ -1,7 +1,7 @@
 """Command line of the numpy law.
 
     python3 -m contact_law yield-forces [--material NAME]   R*, d_y, F_y of the five pair types, as JSON
-    python3 -m contact_law cxx-defaults          the brass 260 defaults and the law constant as a C++ header
+    python3 -m contact_law cxx-defaults          the brass 260 defaults as a C++ header
     python3 -m contact_law check-material PATH   refuse an invalid material file (one line naming the field)
 """
 
@@ -9,7 +9,7 @@ import argparse
 import json
 import sys
 
-from .brake import DEFAULT_MATERIAL, FIELDS, YIELD_CONSTANT, Material, material_names, pair_types
+from .brake import DEFAULT_MATERIAL, FIELDS, Material, material_names, pair_types
 
 
 def yield_forces(args):
@@ -26,7 +26,6 @@ def cxx_defaults(_args):
     print("#pragma once")
     for key in FIELDS:
         print(f"#define BRAKE_DEFAULT_{key.upper()} {values[key]!r}")
-    print(f"#define BRAKE_YIELD_CONSTANT {YIELD_CONSTANT!r}")
 
 
 def check_material_file(args):

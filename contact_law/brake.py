@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 from scipy import integrate
 
-#: Constant of the yield overlap d_y = R*/0.3842 (pi sigma_y / (2 E*))^2 (docs/model.md section 2).
+#: Constant of the yield overlap d_y = R*/0.3842 (pi sigma_y / (2 E*))^2 (docs/model.md section 2); the
+#: C++ law's (both engines) is yield_constant in contact_law/brake_law.hpp.
 YIELD_CONSTANT = 0.3842
 #: Largest overlap, as a fraction of the smaller diameter, for which the model is meaningful.
 MAX_OVERLAP_FRACTION = 0.25

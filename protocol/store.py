@@ -23,7 +23,7 @@ WORK = Path(os.environ.get("SHOCK_WORKDIR", str(ROOT))).resolve()
 #: Sources that decide what a jammed state is; a change to any of them invalidates cached states.
 #: The material is not among them: a state records its own (material_record), which its done-ness
 #: compares, so that a change to one material file rebuilds the states of that material only.
-STATE_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp",
+STATE_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brake_law.hpp",
                  "contact_law/brake.py", "yade_scripts/laws.py", "yade_scripts/packing.py", "yade_scripts/minimiser.py",
                  "yade_scripts/scene.py", "yade_scripts/jam.py", "protocol/params.py", "protocol/study.py",
                  "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp",  # the probe's critical step sets the relaxation's
@@ -31,7 +31,8 @@ STATE_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp",
                  "yade_scripts/SphereNewtonIntegrator.cpp", "yade_scripts/SphereNewtonIntegrator.hpp")
 #: Sources that decide what a run records (a change reruns campaign runs).
 RUN_SOURCES = STATE_SOURCES + ("yade_scripts/impact.py", "protocol/rules.py", "yade_scripts/run.py")
-PLUGIN_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/materials/brass260.json",
+PLUGIN_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brake_law.hpp",
+                  "contact_law/materials/brass260.json",
                   "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp",
                   "contact_law/NormalScGeom.cpp", "contact_law/NormalScGeom.hpp",
                   "yade_scripts/SphereNewtonIntegrator.cpp", "yade_scripts/SphereNewtonIntegrator.hpp",
