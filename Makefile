@@ -25,7 +25,7 @@ LAMMPS_ROOT  := $(YADE_CACHE)/lammps-20250204
 LAMMPS_STAMP := $(LAMMPS_ROOT)/install/.setup-complete
 # the law's arithmetic, one header for both engines (the plugin and the LAMMPS sub-model)
 LAW_HEADER   := contact_law/brake_law.hpp
-LAMMPS_LAW   := $(wildcard contact_law/lammps/*.h contact_law/lammps/*.cpp)
+LAMMPS_LAW   := $(wildcard contact_law/lammps/*.h contact_law/lammps/*.cpp) $(LAW_HEADER)
 LMP          := $(BUILD)/lammps/lmp
 PYTEST_ARGS  ?=
 CAMPAIGN     ?= default
@@ -56,7 +56,7 @@ lammps: $(LMP)
 
 # the script decides whether the cached build matches its configuration and the law's sources
 $(LAMMPS_STAMP): setup/build_lammps.sh $(LAMMPS_LAW) | deps
-	@setup/build_lammps.sh "$(YADE_CACHE)" "$(TOP)/contact_law/lammps"
+	@setup/build_lammps.sh "$(YADE_CACHE)" "$(TOP)/contact_law/lammps" "$(TOP)/$(LAW_HEADER)"
 
 $(LMP): $(LAMMPS_STAMP)
 	@mkdir -p $(dir $@) && ln -sfn $(LAMMPS_ROOT)/install/bin/lmp $@

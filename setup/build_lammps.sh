@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
-# Fetch LAMMPS's source from Debian, verify it, add Brake's law (contact_law/lammps/), build lmp with
-# the GRANULAR package and MPI only, install it into the cache.
-#   usage: build_lammps.sh CACHE_DIR LAW_DIR     (CACHE_DIR/lammps-VERSION/{src,build,install})
+# Fetch LAMMPS's source from Debian, verify it, add Brake's law (contact_law/lammps/ and the arithmetic
+# it shares with the YADE plugin, contact_law/brake_law.hpp), build lmp with the GRANULAR package and
+# MPI only, install it into the cache.
+#   usage: build_lammps.sh CACHE_DIR LAW_DIR LAW_HEADER     (CACHE_DIR/lammps-VERSION/{src,build,install})
 # Idempotent: an install whose stamp matches this configuration and the law's sources is left alone;
 # a changed law recompiles only its own files (ccache keeps the rest).
 set -euo pipefail
-cache=${1:?usage: build_lammps.sh CACHE_DIR LAW_DIR}
-law=${2:?usage: build_lammps.sh CACHE_DIR LAW_DIR}
+usage="usage: build_lammps.sh CACHE_DIR LAW_DIR LAW_HEADER"
+cache=${1:?$usage}
+law=${2:?$usage}
+law_header=${3:?$usage}
 version=20250204
 debian_version=20250204+dfsg.1-2
 sha256=3671165bd52fad36734e0a9136c5bc5ecb225e03988f8c89aa13366a8b53b1c7
@@ -17,7 +20,7 @@ cmake_options=(-DCMAKE_BUILD_TYPE=Release -DBUILD_MPI=yes -DBUILD_OMP=no -DPKG_G
 
 root=$cache/lammps-$version
 stamp=$root/install/.setup-complete
-law_files=("$law"/*.h "$law"/*.cpp)
+law_files=("$law"/*.h "$law"/*.cpp "$law_header")
 config="version=$version sha256=$sha256 options=${cmake_options[*]} law=$(cat "${law_files[@]}" | sha256sum | cut -d' ' -f1)"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$config" ]; then
     echo "setup: LAMMPS $version (with Brake's law) already built in $root/install"
@@ -36,7 +39,8 @@ if [ ! -f "$root/src/.unpacked-$sha256" ]; then
     touch "$root/src/.unpacked-$sha256"
 fi
 
-# 2. the law joins the GRANULAR package's sources (its style headers register it), then configure
+# 2. the law joins the GRANULAR package's sources (its style headers register it; its shared header
+#    goes beside them, where its #include finds it), then configure
 #    (which finds the package's files) and build. Debian's compilers and MPI first on PATH.
 cp "${law_files[@]}" "$root/src/src/GRANULAR/"
 export PATH=/usr/sbin:/usr/bin:/sbin:/bin
