@@ -70,15 +70,13 @@ double GranSubModNormalBrake::calculate_forces()
   // a flat wall has infinite radius (R* = R there)
   const double R_star = brake_law::effective_radius(
       gm->radi, gm->contact_type == PAIR ? gm->radj : std::numeric_limits<double>::infinity());
-  double plastic_coeff = slots[PLASTIC_COEFF];
-  brake_law::History h{slots[D_MAX], slots[F_MAX], slots[D_R], slots[R_BAR], slots[W_L], slots[E_P]};
-  if (slots[SEEN] == 0) {    // a contact met for the first time: virgin, or handed its history
-    plastic_coeff = brake_law::plastic_coeff(scales, brake_law::plastic_radius(scales, R_star));
-    double d_max, E_p;
-    if (fix && fix->start_history(gm, d_max, E_p))
-      h = brake_law::loaded_before(brake_law::pair_of(scales, R_star, plastic_coeff), d_max, E_p);
-  }
+  const bool first = slots[SEEN] == 0;    // a contact met for the first time: virgin, or handed its history
+  const double plastic_coeff =    // the one pow() of the contact's life
+      first ? brake_law::plastic_coeff(scales, brake_law::plastic_radius(scales, R_star)) : slots[PLASTIC_COEFF];
   const brake_law::Pair p = brake_law::pair_of(scales, R_star, plastic_coeff);
+  brake_law::History h{slots[D_MAX], slots[F_MAX], slots[D_R], slots[R_BAR], slots[W_L], slots[E_P]};
+  double d_max, E_p;
+  if (first && fix && fix->start_history(gm, d_max, E_p)) h = brake_law::loaded_before(p, d_max, E_p);
   const brake_law::Response step = brake_law::respond(p, d, h);
 
   if (gm->history_update) {
