@@ -47,7 +47,7 @@ echo "setup: building $(find "$root/src/pkg/common" "$root/src/pkg/dem" "$root/s
 export PATH=/usr/sbin:/usr/bin:/sbin:/bin
 export CCACHE_DIR=$cache/ccache CCACHE_MAXSIZE=5G CCACHE_BASEDIR=$root
 jobs=${JOBS:-$(nproc)}
-echo "setup: building YADE $version with $jobs jobs (about 16 min on 2 cores; logs in $root/build)"
+echo "setup: building YADE $version with $jobs jobs (about 10 min on 2 cores; logs in $root/build)"
 mkdir -p "$root/build"
 cmake -S "$root/src" -B "$root/build" -DCMAKE_INSTALL_PREFIX="$root/install" \
       -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
