@@ -1,5 +1,6 @@
 """python3 -m postprocess all NAME: summary table, figures and report of campaign NAME.
-Also: regime NAME (the weak-to-strong crossover), findings NAME (the findings scorecard),
+Also: regime NAME (the weak-to-strong crossover), findings NAME (the findings scorecard, and
+width.md for a campaign run at several channel widths),
 export RUN_DIR --to ovito|vtk, movie RUN_DIR, movies NAME (each has its own --help).
 A bad campaign file or a full disk ends with one line and exit status 1."""
 
@@ -55,6 +56,10 @@ def main(argv=None):
     if a.command in ("all", "findings"):  # the study's findings beside our numbers: findings.md
         from postprocess.report.findings_md import write_findings
         print(f"postprocess: {write_findings(out, Path(a.states))}")
+        from postprocess.report.width_md import write_width
+        widths = write_width(out)  # a campaign run at several channel widths: every quantity across them
+        if widths is not None:
+            print(f"postprocess: {widths}")
     if a.command == "all":  # the report takes in findings.md
         figures = all_figures(table, Path(a.runs), Path(a.states), out)
         report = write_report(campaign, table, figures, out)

@@ -61,6 +61,15 @@ def findings_section(out_dir: Path) -> list[str]:
     return ["## The study's findings beside ours (findings.md)", *body.replace("\n## ", "\n### ").splitlines(), ""]
 
 
+def width_section(out_dir: Path) -> list[str]:
+    """How wide is wide enough (width.md, postprocess/report/width_md.py), for a campaign run at several widths."""
+    path = out_dir / "width.md"
+    if not path.exists():
+        return []
+    part = path.read_text().split("\n## How wide is wide enough\n", 1)[-1].split("\n## ", 1)[0]
+    return ["## The channel's width (width.md: every quantity at every point)", *part.splitlines(), ""]
+
+
 def write_report(campaign: Campaign, table: pd.DataFrame, figures: list[Path], out_dir: Path) -> Path:
     first = campaign.runs[0]
     v = versions()
@@ -81,7 +90,7 @@ def write_report(campaign: Campaign, table: pd.DataFrame, figures: list[Path], o
             *beyond_law_line(table)]
     ens = ensemble(table)
     text += ensemble_section(ens) + scaling_section(ens, table) + momentum_section(ens, table)
-    text += findings_section(out_dir)
+    text += findings_section(out_dir) + width_section(out_dir)
     text += ["## Every run", "", f"p_dyn: the mean traction on the piston over the second half of the run, its force "
              f"over the jammed channel's width (the width P0 is measured over) times D. {YIELDED_NOTE}", "",
              markdown_table(table), ""]

@@ -26,10 +26,11 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
+from postprocess.campaign import width
 from postprocess.campaign.ensemble import with_point_columns
 from postprocess.campaign.powerlaw import PowerLaw, power_law_fit
 from postprocess.study.evidence import (POINT, Evidence, Measured, Missing, fitted, kpa, listing, over_states,
-                                        setting_label, settings, swept)
+                                        setting_label, settings)
 from protocol.study import FIRST_GRANULE
 
 AGREE, DISAGREE, CANNOT = "agree", "disagree", "cannot test"
@@ -463,33 +464,34 @@ def no_new_contacts(ev: Evidence, *, law, u_p, column, share):
                    all(s.mean - SIGMAS * s.err < share for s in shares.values()))
 
 
-def width_groups(ev: Evidence):
-    """The usable runs by grid point and every swept setting but the width."""
-    runs = ev.usable
-    if "width" not in runs or runs["width"].nunique() < 2 or "v_s" not in runs:
-        raise Missing("the campaign has one channel width")
-    others = [c for c in swept(runs) if c != "width"]
-    return runs.groupby(POINT + others)
+def width_change(v) -> str:
+    """'v_s +2.8% to +5.5% (12 of 12 points beyond 2 errors)'."""
+    return (f"{v['quantity']} {v['relative_min']:+.1%} to {v['relative_max']:+.1%} "
+            f"({v['beyond']} of {v['points']} points beyond {SIGMAS:g} errors)")
 
 
-@rule("at every point run at two widths, the widest channel's mean v_s is within {sigmas} std of the "
-      "narrowest one's packings (or {close} with one packing)", across=True)
+@rule("every quantity the shock makes in the width table (postprocess/campaign/width.py), the channel twice "
+      "as wide as the narrowest against the narrowest: a quantity changes when more of its points lie beyond "
+      "{sigmas} standard errors of the difference than the packings' scatter alone gives {chance} of the time; "
+      "the finding agrees when none changes", across=True)
 def width_unchanged(ev: Evidence):
-    diffs, ok = [], True
-    for keys, group in width_groups(ev):
-        by_width = group.groupby("width")["v_s"]
-        if by_width.ngroups < 2:
-            continue
-        means = by_width.mean()
-        narrow = means.index.min()
-        spread = by_width.std(ddof=1).get(narrow, math.nan)
-        tolerance = SIGMAS * spread / means[narrow] if np.isfinite(spread) else CLOSE
-        d = float(means.iloc[-1] / means[narrow] - 1)
-        diffs.append(f"{keys[0]} {kpa(keys[1])} {keys[2]:g} m/s: {d:+.1%}")
-        ok &= abs(d) <= tolerance
-    if not diffs:
-        raise Missing("no grid point run at two widths")
-    return Outcome("v_s wide / narrow - 1: " + "; ".join(diffs), bool(ok))
+    table = width.comparisons(ev.summary)
+    if table.empty:
+        raise Missing("no grid point run at two channel widths")
+    verdicts = width.doublings(width.verdicts(table[table["kind"] == "run"]))
+    verdicts = verdicts[verdicts["points"] > 0]
+    if verdicts.empty:
+        raise Missing("no grid point run at a width and at twice it, with two packings each")
+    study = verdicts[verdicts["narrow"] == verdicts["narrow"].min()]  # the study's channel and one twice as wide
+    changed = study[study["changed"]]
+    a, b = study["narrow"].iloc[0], study["wide"].iloc[0]
+    ours = (f"{b:g} m against {a:g} m: " + ("; ".join(width_change(v) for _, v in changed.iterrows())
+                                            if not changed.empty else "no quantity changes")
+            + f"; within the scatter: {', '.join(study.loc[~study['changed'], 'quantity']) or 'none'}")
+    wider = verdicts[(verdicts["narrow"] > a) & verdicts["changed"]]
+    note = "; ".join(f"{d['wide']:g} m against {d['narrow']:g} m still changes {width_change(d)}"
+                     for _, d in wider.iterrows())
+    return Outcome(ours, changed.empty, note)
 
 
 # --- the findings as data -------------------------------------------------------------------------
@@ -514,7 +516,7 @@ class Finding:
 
 def shown(params: dict) -> dict:
     """The parameters as the rules' words print them, beside the constants the words name."""
-    out = {"sigmas": f"{SIGMAS:g}", "about": f"{ABOUT:g}", "close": f"{CLOSE:.0%}"}
+    out = {"sigmas": f"{SIGMAS:g}", "about": f"{ABOUT:g}", "close": f"{CLOSE:.0%}", "chance": f"{width.CHANCE:.2%}"}
     for name, value in params.items():
         out[name] = f"{value:g}" if isinstance(value, (int, float)) else str(value)
     if "law" in params:
