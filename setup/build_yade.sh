@@ -40,7 +40,6 @@ pruned=$(/usr/bin/python3 "$chooser" "$root/src")
 # the docstrings YADE adds at import name classes no longer built; the classes keep their own
 printf 'from . import wrapper  # noqa: F401 (docstrings of unbuilt classes removed by build_yade.sh)\n' \
     > "$root/src/py/_extraDocs.py"
-echo "setup: building $(find "$root/src/pkg/common" "$root/src/pkg/dem" "$root/src/preprocessing/dem" -name '*.cpp' | wc -l) of YADE's plugin sources ($(echo "$pruned" | wc -l) others are not used here)"
 
 # 2. configure and build. Debian's python3 first on PATH: the default python3 here may be a pyenv one
 #    without the Debian packages, and YADE's CMake would pick it.

@@ -2,14 +2,15 @@
 
 YADE compiles every engine, law, geometry and material it ships, most of them for scenes this project
 never makes, and that is most of its build. This keeps, in the folders of those plugins, only the
-sources reached from the classes the project uses by following #include (a header's .cpp beside it
-comes with it), starting also from everything YADE itself always builds (core, lib, the Python
+sources reached from the classes the project uses by following #include (a header's sources beside
+it come with it), starting also from everything YADE itself always builds (core, lib, the Python
 modules, which include some plugins); the rest is named for setup/build_yade.sh to delete from the
 unpacked tree before configuring.
 
     usage: yade_sources.py SRC_DIR      prints the sources to delete, one per line, relative to SRC_DIR
+                                        (and how many are kept, on standard error)
 
-A class the project starts using must have its header added to USED (tests/test_setup.py checks the
+A class the project starts using must have its header added to USED (tests/test_yade_build.py checks the
 project's C++ includes against the kept sources).
 """
 
@@ -76,8 +77,9 @@ def closure(roots, src):
     return seen
 
 
-def in_pruned(path, src):
-    return str(path.relative_to(src)).startswith(tuple(p + "/" for p in PRUNED))
+def under(path, src, folders):
+    """Whether `path` lies in one of `folders` (relative to src)."""
+    return str(path.relative_to(src)).startswith(tuple(f + "/" for f in folders))
 
 
 def to_delete(src, used=USED + ALWAYS):
@@ -87,13 +89,16 @@ def to_delete(src, used=USED + ALWAYS):
         if not (src / name).is_file():
             sys.exit(f"yade_sources.py: {name} is not in {src} (a class of USED was moved or renamed)")
     sources = [p.resolve() for p in src.rglob("*.cpp")]
-    always_built = [p for p in sources if str(p.relative_to(src)).startswith(ALWAYS_BUILT)
-                    and "3rd-party" not in p.parts]
+    always_built = [p for p in sources if under(p, src, ALWAYS_BUILT) and "3rd-party" not in p.parts]
     kept = closure(always_built + [src / n for n in used], src)
-    return sorted(str(p.relative_to(src)) for p in sources if in_pruned(p, src) and p not in kept)
+    return sorted(str(p.relative_to(src)) for p in sources if under(p, src, PRUNED) and p not in kept)
 
 
 if __name__ == "__main__":
     if len(sys.argv) != 2:
         sys.exit(__doc__.split("\n\n")[2].strip())
-    print("\n".join(to_delete(sys.argv[1])))
+    deleted = to_delete(sys.argv[1])
+    total = sum(1 for p in Path(sys.argv[1]).rglob("*.cpp") if under(p.resolve(), Path(sys.argv[1]).resolve(), PRUNED))
+    print(f"setup: building {total - len(deleted)} of YADE's {total} plugin sources (the others are not used here)",
+          file=sys.stderr)
+    print("\n".join(deleted))
