@@ -19,6 +19,7 @@ PROBE        := $(PREFIX)/$(YADE_LIBDIR)/brake/libImpactProbe.so
 GEOM         := $(PREFIX)/$(YADE_LIBDIR)/brake/libNormalScGeom.so
 NEWTON       := $(PREFIX)/$(YADE_LIBDIR)/brake/libSphereNewtonIntegrator.so
 PREFETCH     := $(PREFIX)/$(YADE_LIBDIR)/brake/libInteractionPrefetch.so
+ARRAYSTEP    := $(PREFIX)/$(YADE_LIBDIR)/brake/libArrayStep.so
 DEFAULTS_HPP := $(BUILD)/include/BrakeDefaults.hpp
 # LAMMPS, built with Brake's law (contact_law/lammps/) into the same cache, linked into build/lammps/
 LAMMPS_ROOT  := $(YADE_CACHE)/lammps-20250204
@@ -38,7 +39,7 @@ export SHOCK_WORKDIR := $(abspath $(WORK))
 .PHONY: help setup deps yade lammps plugin test clean campaign campaign-runs progress batch-table slurm crosscheck large benchmark accuracy movie movies
 .DELETE_ON_ERROR:
 
-# YADE, then the five small libraries side by side (55 s each on one core), in a make of their own
+# YADE, then the six small libraries side by side (55 s each on one core), in a make of their own
 setup: deps
 	@$(MAKE) --no-print-directory --silent -j$(JOBS) DEPS_CHECKED=1 yade plugin bin/yade bin/yade-batch
 	@$(MAKE) --no-print-directory --silent DEPS_CHECKED=1 lammps
@@ -88,7 +89,11 @@ $(NEWTON): yade_scripts/SphereNewtonIntegrator.cpp yade_scripts/SphereNewtonInte
 $(PREFETCH): yade_scripts/InteractionPrefetch.cpp yade_scripts/InteractionPrefetch.hpp $(PREFIX)/.mirrored setup/build_plugin.sh
 	@setup/build_plugin.sh $(YADE_ROOT)/build $@ yade_scripts/InteractionPrefetch.cpp $(TOP)/yade_scripts
 
-plugin: $(PLUGIN) $(PROBE) $(GEOM) $(NEWTON) $(PREFETCH)
+# the impact's whole step on arrays (the cost per granule that does not grow with the channel)
+$(ARRAYSTEP): yade_scripts/ArrayStep.cpp yade_scripts/ArrayStep.hpp $(LAW_HEADER) $(PREFIX)/.mirrored setup/build_plugin.sh
+	@setup/build_plugin.sh $(YADE_ROOT)/build $@ yade_scripts/ArrayStep.cpp $(TOP)/yade_scripts $(TOP)/contact_law
+
+plugin: $(PLUGIN) $(PROBE) $(GEOM) $(NEWTON) $(PREFETCH) $(ARRAYSTEP)
 
 # yade-batch runs its jobs through bin/yade (so they start without servers too; --executable overrides)
 bin/yade bin/yade-batch: setup/launcher.sh.in Makefile

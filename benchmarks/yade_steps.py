@@ -1,13 +1,15 @@
 """Time YADE steps of an impact from a cached state, without recording. Runs inside YADE.
 
     bin/yade -n -jT -x benchmarks/yade_steps.py STATE_DIR LAW STEPS OUT.json [--probe PERIOD]
-        [--standard-step] [--verlet FACTOR] [--prefetch DISTANCE]
+        [--standard-step] [--verlet FACTOR] [--prefetch DISTANCE] [--array-step]
 LAW: brake (the plugin), elastic (its Hertz switch), mindlin (YADE's own Hertz-Mindlin, no friction).
 --probe: add the impact run's ImpactProbe, checking the critical step every PERIOD steps (0: the
 probe sums the piston work only). --standard-step: YADE's own geometry functors and integrator
 (Ig2_*_ScGeom, NewtonIntegrator) instead of the scenes' lean ones, the step before the lean one.
 --prefetch: the interaction loop's prefetch distance (0: none there nor in the integrator).
 --verlet: the collider's Verlet distance as this fraction of the smallest radius (YADE's default 0.5).
+--array-step: the whole step on arrays (yade_scripts/ArrayStep.hpp; its skin is --verlet's fraction,
+0.5 by default), with the probe's work and stability watch (every --probe steps) inside it.
 Writes steps/s of wall and of CPU time, the engines' seconds, and how many interactions the
 interaction loop visits per step (real contacts and the collider's potential ones).
 """
@@ -22,7 +24,7 @@ from yade import wrapper
 from yade_scripts import scene
 from yade_scripts.jam import load_state
 from yade_scripts.laws import (PREFETCH_DISTANCE, brake_law, geometry_functors, prefetch_interactions,
-                               use_yade_hertz_mindlin)
+                               use_array_step, use_yade_hertz_mindlin)
 
 O = wrapper.Omega()
 
@@ -50,6 +52,7 @@ def main(argv):
     p.add_argument("--probe", type=int, default=None)
     p.add_argument("--standard-step", action="store_true")
     p.add_argument("--verlet", type=float, default=None)
+    p.add_argument("--array-step", action="store_true")
     p.add_argument("--prefetch", type=int, default=PREFETCH_DISTANCE,
                    help="interactions ahead that the loop's memory is fetched (0: no prefetch, in the "
                         "interaction loop nor in the integrator)")
@@ -67,7 +70,15 @@ def main(argv):
     if a.verlet is not None:
         collider().verletDist = -a.verlet  # negative: a fraction of the smallest radius
     scene.newton().damping = 0.0
-    if a.probe is not None:
+    if a.array_step:
+        if a.law == "mindlin" or a.standard_step:
+            raise SystemExit("benchmarks/yade_steps.py: --array-step runs the plugin's law (brake or elastic) only")
+        O.bodies[scene.LEFT].state.vel = (10.0, 0, 0)
+        O.dt = 1e-7
+        step = use_array_step(scene.FIRST_GRANULE, stability_period=a.probe or 0)
+        if a.verlet is not None:
+            step.skin = a.verlet
+    elif a.probe is not None:
         engines = list(O.engines)
         engines.insert(engines.index(scene.newton()), wrapper.ImpactProbe(ids=[scene.LEFT], stabilityPeriod=a.probe))
         O.engines = engines
@@ -83,7 +94,7 @@ def main(argv):
     marks = []
     builtins._steps_mark = lambda: marks.append(time.perf_counter())  # PyRunner commands run in __main__
     O.engines = O.engines + [wrapper.PyRunner(command="_steps_mark()", firstIterRun=O.iter, iterPeriod=a.steps - 1)]
-    collider_runs = collider().numAction
+    collider_runs = 0 if a.array_step else collider().numAction
     cpu0 = time.process_time()
     O.run(a.steps, True)
     cpu = time.process_time() - cpu0
@@ -91,12 +102,16 @@ def main(argv):
         raise RuntimeError(f"expected two time marks, got {len(marks)}")
     wall = (marks[1] - marks[0]) * a.steps / (a.steps - 1)  # the marks are steps - 1 steps apart
     engines = {type(e).__name__: e.execTime * 1e-9 for e in O.engines if not isinstance(e, wrapper.PyRunner)}
+    if a.array_step:
+        lists = {"visited": step.candidates, "contacts": step.contactCounts(1.0)["n_contacts"],
+                 "verlet_dist": -step.skin, "collider_runs": step.rebuilds}
+    else:
+        lists = {"visited": len(O.interactions), "contacts": O.interactions.countReal(),
+                 "verlet_dist": collider().verletDist, "collider_runs": collider().numAction - collider_runs}
     with open(a.out, "w") as f:
         json.dump({"law": a.law, "steps": a.steps, "wall_s": wall, "cpu_s": cpu, "steps_per_s": a.steps / wall,
                    "steps_per_cpu_s": a.steps / cpu, "granules": len(O.bodies) - scene.FIRST_GRANULE,
-                   "visited": len(O.interactions), "contacts": O.interactions.countReal(),
-                   "verlet_dist": collider().verletDist, "collider_runs": collider().numAction - collider_runs,
-                   "engine_s": engines}, f)
+                   **lists, "engine_s": engines}, f)
 
 
 if __name__ == "__main__":

@@ -73,7 +73,11 @@ class Channel:
 
 DEFAULT_CHANNEL = Channel()
 #: ImpactParams fields that runs take as options (run.py, campaign files).
-IMPACT_OPTIONS = ("dt", "dt_safety", "record_interval", "t_max", "far_zone", "overlap_limit", "free_rotations")
+IMPACT_OPTIONS = ("dt", "dt_safety", "record_interval", "t_max", "far_zone", "overlap_limit", "free_rotations", "step")
+#: How an impact steps: "arrays", the whole step on flat arrays (yade_scripts/ArrayStep.hpp); "yade",
+#: YADE's engines (collider, interaction loop, integrator), which the adaptive step and free
+#: rotations need. The two agree to round-off (docs/speed-accuracy.md).
+STEPS = ("arrays", "yade")
 #: Largest piston speed for which the law is meaningful (overlaps below a quarter diameter).
 U_P_MAX = study.FASTEST_U_P
 
@@ -129,6 +133,7 @@ class ImpactParams:
     energy_tol: float = 0.05  # relative imbalance of W = dKE + dU + dE_p that counts as a blow-up
     overlap_limit: float = study.OVERLAP_LIMIT  # largest overlap / contact diameter before the run is stopped
     free_rotations: bool = False  # let the granules rotate about z (frictionless: changes no force)
+    step: str = "arrays"  # STEPS
 
     def __post_init__(self):
         if not (math.isfinite(self.u_p) and 0 < self.u_p <= U_P_MAX):
@@ -142,10 +147,15 @@ class ImpactParams:
             raise ValueError(f"dt_safety must be in [0, 1) (0: fixed step), got {self.dt_safety!r}")
         if not (self.record_interval >= self.dt and self.t_max > self.dt):
             raise ValueError("need record_interval >= dt and t_max > dt")
+        if self.step not in STEPS:
+            raise ValueError(f"step must be one of {', '.join(STEPS)}, got {self.step!r}")
+        if self.step == "arrays" and (self.dt_safety > 0 or self.free_rotations):
+            raise ValueError('step = "arrays" keeps dt fixed and the granules from spinning: set step = "yade" '
+                             'for dt_safety or free_rotations')
 
     def key(self, state_key: str) -> str:
         """The state's key, u_p and the step, then the options that differ from their defaults:
-        spelled out for the recording and the rotations, as a short hash for the others (t_max,
+        spelled out for the recording, the rotations and the step, as a short hash for the others (t_max,
         far_zone, overlap_limit, ...), so that every option that changes a number changes the key."""
         step = f"dt=auto{self.dt_safety:g}" if self.dt_safety > 0 else f"dt={self.dt:g}"
         key = f"{state_key}~u_p={self.u_p:g}mps~{step}"
@@ -153,7 +163,9 @@ class ImpactParams:
             key += f"~rec={self.record_interval:g}"
         if self.free_rotations:
             key += "~rot=free"
-        spelled = ("u_p", "dt", "dt_safety", "record_interval", "free_rotations")
+        if self.step != ImpactParams.step:
+            key += f"~step={self.step}"
+        spelled = ("u_p", "dt", "dt_safety", "record_interval", "free_rotations", "step")
         rest = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
                 if f.name not in spelled and getattr(self, f.name) != f.default}
         if rest:

@@ -30,13 +30,15 @@ STATE_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/
                  "contact_law/NormalScGeom.cpp", "contact_law/NormalScGeom.hpp",  # the step's engines
                  "yade_scripts/SphereNewtonIntegrator.cpp", "yade_scripts/SphereNewtonIntegrator.hpp")
 #: Sources that decide what a run records (a change reruns campaign runs).
-RUN_SOURCES = STATE_SOURCES + ("yade_scripts/impact.py", "protocol/rules.py", "yade_scripts/run.py")
+RUN_SOURCES = STATE_SOURCES + ("yade_scripts/impact.py", "protocol/rules.py", "yade_scripts/run.py",
+                               "yade_scripts/ArrayStep.cpp", "yade_scripts/ArrayStep.hpp")
 PLUGIN_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brake_law.hpp",
                   "contact_law/materials/brass260.json",
                   "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp",
                   "contact_law/NormalScGeom.cpp", "contact_law/NormalScGeom.hpp",
                   "yade_scripts/SphereNewtonIntegrator.cpp", "yade_scripts/SphereNewtonIntegrator.hpp",
-                  "yade_scripts/InteractionPrefetch.cpp", "yade_scripts/InteractionPrefetch.hpp")
+                  "yade_scripts/InteractionPrefetch.cpp", "yade_scripts/InteractionPrefetch.hpp",
+                  "yade_scripts/ArrayStep.cpp", "yade_scripts/ArrayStep.hpp")
 
 
 @functools.lru_cache(maxsize=None)

@@ -60,13 +60,13 @@ def test_sub_grids_make_a_union_with_one_key_per_run(tmp_path):
     spec = tmp_path / "sweep.toml"
     spec.write_text('P0 = [1e5]\nu_p = [1.0, 70.0]\nlaw = ["brake"]\nseed = [1]\ndt = 1e-7\n'
                     '[[grid]]\ndt = [1e-7, 1e-6]\n'
-                    '[[grid]]\ndt_safety = [0.5]\n'
-                    '[[grid]]\ndt = 1e-6\nrecord_interval = [1e-4]\nfree_rotations = true\n')
+                    '[[grid]]\ndt_safety = [0.5]\nstep = "yade"\n'
+                    '[[grid]]\ndt = 1e-6\nrecord_interval = [1e-4]\nfree_rotations = true\nstep = "yade"\n')
     campaign = load(spec)
     keys = [r.key for r in campaign.runs]
     assert len(keys) == 2 * (2 + 1 + 1)  # the 1e-7 run of the first grid is the base of the others
     assert {k.split("~u_p=1mps~")[1] for k in keys if "u_p=1mps" in k} == {
-        "dt=1e-07", "dt=1e-06", "dt=auto0.5", "dt=1e-06~rec=0.0001~rot=free"}
+        "dt=1e-07", "dt=1e-06", "dt=auto0.5~step=yade", "dt=1e-06~rec=0.0001~rot=free~step=yade"}
     free = [r for r in campaign.runs if r.impact.free_rotations]
     assert len(free) == 2 and all(r.impact.record_interval == 1e-4 and r.impact.dt == 1e-6 for r in free)
     assert "--free_rotations True" in " ".join(free[0].args())
@@ -165,7 +165,7 @@ def test_a_bad_value_is_refused_naming_the_file_the_key_and_the_value(tmp_path, 
 def test_good_values_of_every_kind_are_taken_as_their_type(tmp_path):
     """0 is a seed and a fixed step; an integer is a number (as float as run.py's command line makes it)."""
     path = tmp_path / "good.toml"
-    path.write_text(campaign_text(P0="[100000]", seed="[0]", dt_safety="0", free_rotations="true",
+    path.write_text(campaign_text(P0="[100000]", seed="[0]", dt_safety="0", free_rotations="true", step='"yade"',
                                   channel="width = 1\nlength = 2\nn_granules = 500"))
     (run,) = load(path).runs
     ch = run.jam.channel
@@ -177,7 +177,13 @@ def test_good_values_of_every_kind_are_taken_as_their_type(tmp_path):
 
 def test_impact_options_are_validated():
     with pytest.raises(ValueError, match="dt_safety"):
-        ImpactParams(u_p=1.0, dt_safety=1.5)
+        ImpactParams(u_p=1.0, dt_safety=1.5, step="yade")
+    with pytest.raises(ValueError, match="step must be one of arrays, yade, got 'lammps'"):
+        ImpactParams(u_p=1.0, step="lammps")
+    for needs_yade in (dict(dt_safety=0.5), dict(free_rotations=True)):  # the array step does neither
+        with pytest.raises(ValueError, match='set step = "yade" for dt_safety or free_rotations'):
+            ImpactParams(u_p=1.0, **needs_yade)
+        assert ImpactParams(u_p=1.0, step="yade", **needs_yade).step == "yade"
     with pytest.raises(ValueError, match="record_interval"):
         ImpactParams(u_p=1.0, dt=1e-5, record_interval=1e-6)
 

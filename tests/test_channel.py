@@ -163,7 +163,7 @@ def test_a_step_past_the_critical_one_is_stopped_and_gives_no_numbers(impacts, w
 
 
 def test_adaptive_step_runs_far_above_1e_7_with_the_same_front(impacts, workdir):
-    proc = run(["--law", "brake", "--P0", P0, "--u_p", 10, "--dt_safety", 0.5, "--record_interval", 2e-5,
+    proc = run(["--law", "brake", "--P0", P0, "--u_p", 10, "--dt_safety", 0.5, "--step", "yade", "--record_interval", 2e-5,
                 "--far_zone", 0.1], workdir)
     s = summary_of(proc)
     assert s["status"] == "ok" and s["dt_ratio_max"] < 1

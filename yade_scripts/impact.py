@@ -3,7 +3,8 @@
 Runs inside YADE. The left wall moves right at u_p, no damping, fixed time step (NVE). Every
 record_interval the recorder stores per granule x, y, v_x, v_y and the scene's scalars, all at one
 instant (Recorder.record); the piston work W is summed every step by the ImpactProbe engine
-(yade_scripts/ImpactProbe.cpp). The run stops by itself when the front (v_x above the lowest
+(yade_scripts/ImpactProbe.cpp), or inside the array step (yade_scripts/ArrayStep.hpp, the default
+step, which answers the law's and the probe's questions with the same names). The run stops by itself when the front (v_x above the lowest
 threshold, protocol/rules.py) reaches the far zone next to the right wall, or at t_max, and stops
 with a message naming the likely cause when it blows up (a non-finite state, an energy balance that
 is off) or an overlap passes the law's range. Output: one directory with params.json, series.npz,
@@ -27,7 +28,7 @@ from contact_law import Material, Pair
 from protocol import rules
 from yade_scripts import scene
 from yade_scripts.jam import load_state
-from yade_scripts.laws import brake_law, prefetch_interactions, run_checked
+from yade_scripts.laws import brake_law, prefetch_interactions, run_checked, use_array_step
 from protocol.params import ImpactParams
 from protocol.store import atomic_path, atomic_write_json, recorded_material, versions
 
@@ -43,13 +44,15 @@ BALANCE_AFTER_STEPS = 20
 class Recorder:
     """Frames of the granules and the scalars of the scene. The probe (C++) sums W every step and
     counts the contacts at each record; the law's per-contact arrays are read only for the
-    force-chain snapshots (every 10th record), which keeps a record near a step's cost."""
+    force-chain snapshots (every 10th record), which keeps a record near a step's cost. With the
+    array step, probe and law are the ArrayStep, which publishes its granules to the bodies first."""
 
-    def __init__(self, probe, max_overlap_fraction):
+    def __init__(self, probe, max_overlap_fraction, law=None):
         self.probe = probe
         self.max_overlap_fraction = max_overlap_fraction
         self.t0, self.iter0 = O.time, O.iter  # the moment of impact
-        self.law = brake_law()
+        self.law = law or brake_law()
+        self.publish = getattr(probe, "publish", lambda: None)
         granules = scene.granule_arrays()
         self.mass, self.radius = granules.mass, granules.radius
         probe.markContacts()  # new contacts are those whose pair is not in contact now
@@ -73,6 +76,7 @@ class Recorder:
         (the velocity-Verlet velocity), and KE is that of v_n. Outside a step (before the first),
         the scene is at rest and is recorded as it is."""
         start = time.perf_counter()
+        self.publish()
         pos, vel, force = scene.granule_arrays()[:3]
         x_piston = scene.wall_faces()[0]
         if during_step:
@@ -124,8 +128,9 @@ def collision_time(u_p, material: Material):
     return 2.87 * (m_star**2 / (pair.R_star * pair.E_star**2 * u_p)) ** 0.2
 
 
-def blow_up_cause(params, reason, material: Material):
-    dt_crit = scene.critical_time_step()
+def blow_up_cause(params, reason, material: Material, probe):
+    probe.checkStability()  # the contacts now, whichever step holds them
+    dt_crit = probe.criticalDt
     t_c = collision_time(params.u_p, material)
     if O.dt >= dt_crit:
         return (f"{reason}: the time step dt = {O.dt:g} s is above the critical step "
@@ -160,7 +165,8 @@ def check_state(state_dir, manifest, params: ImpactParams) -> float:
 def set_up_impact(params: ImpactParams):
     """The scene of the impact: no damping, the step, the piston moving at u_p, spins freed if
     asked, and the probe (with the adaptive stepper, if asked) after the forces of the step, before
-    the motion. Returns (the probe, steps per record)."""
+    the motion; or, for params.step "arrays", the array step in place of all of them. Returns (the
+    probe, steps per record)."""
     newton = scene.newton()
     newton.damping = 0.0
     O.dt = params.dt
@@ -172,7 +178,10 @@ def set_up_impact(params: ImpactParams):
                 body.state.blockedDOFs = "zXY"  # in-plane motion and spin about z
     steps_per_record = max(1, int(round(params.record_interval / params.dt)))
     # the watch runs at least once between two records, where the stop rules look at it
-    probe = wrapper.ImpactProbe(ids=[scene.LEFT], stabilityPeriod=min(STABILITY_PERIOD, steps_per_record))
+    stability_period = min(STABILITY_PERIOD, steps_per_record)
+    if params.step == "arrays":
+        return use_array_step(scene.FIRST_GRANULE, stability_period), steps_per_record
+    probe = wrapper.ImpactProbe(ids=[scene.LEFT], stabilityPeriod=stability_period)
     engines = list(O.engines)
     if params.dt_safety > 0:
         engines.insert(engines.index(newton), wrapper.GlobalStiffnessTimeStepper(
@@ -231,7 +240,7 @@ class StopRules:
                     f"(2 sqrt(m/K) of the stiffest granule); lower dt or set dt_safety")
         if status == "blown-up":
             what = f"energy balance off by {err:.1%} of the piston work" if finite else "non-finite positions or velocities"
-            return blow_up_cause(params, what, self.material)
+            return blow_up_cause(params, what, self.material, self.probe)
         if status == "beyond-law":
             return (f"an overlap exceeds {params.overlap_limit:g} of the contact's diameter at "
                     f"t = {row['t']:.3g} s: past it the law is not meaningful (docs/model.md section 2), so "
@@ -318,7 +327,7 @@ def run(state_dir, params: ImpactParams, out_dir, request: dict, log=print):
     brake_law().elastic = (law == "hertz")
     v_rest = check_state(state_dir, manifest, params)
     probe, steps_per_record = set_up_impact(params)
-    recorder = Recorder(probe, params.overlap_limit)
+    recorder = Recorder(probe, params.overlap_limit, law=probe if params.step == "arrays" else None)
     stop = StopRules(params, recorder, scene.wall_faces()[1], recorded_material(manifest.get("material")), log)
     critical_dt_at_impact, t0 = run_impact(params, stop, steps_per_record)
     if stop.reason is None:  # the run ended without a judgement: it took every step it was given

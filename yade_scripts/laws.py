@@ -74,6 +74,32 @@ def integrator(damping=0.0):
     return wrapper.SphereNewtonIntegrator(damping=damping, gravity=(0, 0, 0), label="newton")
 
 
+#: engines whose work ArrayStep does (and ImpactProbe, whose questions it answers)
+_REPLACED_BY_ARRAY_STEP = ("ForceResetter", "InsertionSortCollider", "InteractionLoop", "NewtonIntegrator",
+                           "SphereNewtonIntegrator", "ImpactProbe")
+
+
+def use_array_step(first, stability_period=0, omega=None):
+    """Replace the scene's step by ArrayStep (yade_scripts/ArrayStep.hpp): the same law, walls and
+    leapfrog on flat arrays, the scene's contacts and their histories adopted. The law's elastic
+    switch and accumulated dissipation carry over. Refused (ValueError) for what it does not do:
+    damping, gravity, a time stepper. Returns the ArrayStep, which answers what the recorders ask
+    of the law and of ImpactProbe. first: the first granule's id."""
+    omega = omega or wrapper.Omega()
+    law = brake_law(omega)
+    for engine in omega.engines:
+        if isinstance(engine, wrapper.NewtonIntegrator) and (engine.damping != 0 or tuple(engine.gravity) != (0, 0, 0)):
+            raise ValueError(f"ArrayStep: the integrator has damping {engine.damping:g} or gravity "
+                             f"{tuple(engine.gravity)}; the array step has neither")
+        if isinstance(engine, wrapper.GlobalStiffnessTimeStepper):
+            raise ValueError("ArrayStep: the scene has a GlobalStiffnessTimeStepper; the array step keeps dt fixed")
+    step = wrapper.ArrayStep(first=first, elastic=law.elastic, plasticDissipation=law.totalPlasticDissipation(),
+                             stabilityPeriod=stability_period, label="arrayStep")
+    step.adopt()
+    omega.engines = [step] + [e for e in omega.engines if type(e).__name__ not in _REPLACED_BY_ARRAY_STEP]
+    return step
+
+
 def _functor(omega, dispatcher, kind):
     """The first functor of class `kind` in the `dispatcher` (geom/phys/lawDispatcher) of an
     InteractionLoop of the scene, or None."""

@@ -1,0 +1,91 @@
+"""The impact's step on arrays (yade_scripts/ArrayStep.hpp) against the scenes' own step
+(tests/yade_drivers/array_step.py): short impacts on a small random channel that make, yield, unload
+and break contacts, from the same start. Only the order in which a granule's forces are summed
+differs, so the two agree to round-off at first; the collisions then amplify it, by about tenfold
+every 500 steps here, so later snapshots are held to looser bounds. The contacts are the same pairs
+at every snapshot, and the histories handed over from the scene's own step carry on."""
+
+import numpy as np
+import pytest
+
+from conftest import run_driver
+
+CASES = ("brake", "hertz", "handed_over")
+ENERGIES = ("U", "E_p_total", "E_p_now", "W")
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    return run_driver(tmp_path_factory, "array_step")
+
+
+def pairs(snapshot):
+    c = snapshot["contacts"]
+    return sorted(zip(c["id1"], c["id2"]))
+
+
+def contact_table(snapshot):
+    """The contacts' arrays in the order of (id1, id2)."""
+    c = snapshot["contacts"]
+    order = np.lexsort((c["id2"], c["id1"]))
+    return {k: np.asarray(v)[order] for k, v in c.items()}
+
+
+def relative(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    scale = np.max(np.abs(b)) if b.size else 0.0
+    return float(np.max(np.abs(a - b)) / scale) if scale > 0 else float(np.max(np.abs(a - b), initial=0.0))
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_same_contacts_at_every_snapshot(results, case):
+    yade, arrays = results[case]["yade"]["snapshots"], results[case]["arrays"]["snapshots"]
+    assert len(pairs(yade[-1])) > 15  # a packing in contact, not a gas
+    for mine, theirs in zip(arrays, yade):
+        assert pairs(mine) == pairs(theirs)
+        assert mine["counts"]["n_contacts"] == theirs["counts"]["n_contacts"]
+        assert mine["counts"]["n_new"] == theirs["counts"]["n_new"]
+        c = mine["contacts"]  # the array step lists its contacts in the order of (id1, id2)
+        assert list(zip(c["id1"], c["id2"])) == pairs(mine)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_round_off_at_first(results, case):
+    """After 500 and 1,000 steps: every position, velocity, force and energy to 1e-12 of its scale."""
+    for k in (0, 1):
+        mine, theirs = results[case]["arrays"]["snapshots"][k], results[case]["yade"]["snapshots"][k]
+        for key in ("pos", "vel", "force", "piston_force", "piston_x", *ENERGIES, "critical_dt", "kn_max"):
+            assert relative(mine[key], theirs[key]) <= 1e-12, (k, key)
+        a, b = contact_table(mine), contact_table(theirs)
+        for key in ("d", "F", "d_max", "F_max", "E_p", "F_y", "kn", "nx", "ny"):
+            assert relative(a[key], b[key]) <= 1e-12, (k, key)
+        assert np.array_equal(a["yielded"], b["yielded"])
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_energies_agree_after_3000_steps(results, case):
+    """The chaos of the collisions has grown round-off by 1e5 here; a wrong force would give O(1)."""
+    mine, theirs = results[case]["arrays"]["snapshots"][-1], results[case]["yade"]["snapshots"][-1]
+    for key in ENERGIES:
+        assert relative(mine[key], theirs[key]) <= 1e-7, key
+    assert relative(mine["pos"], theirs["pos"]) <= 1e-7
+
+
+def test_the_laws_dissipate_as_they_should(results):
+    for step in ("yade", "arrays"):
+        assert results["hertz"][step]["snapshots"][-1]["E_p_total"] == 0
+        assert results["brake"][step]["snapshots"][-1]["E_p_total"] > 0
+        # the history handed over: contacts that were loaded before carry their E_p
+        assert results["handed_over"][step]["snapshots"][0]["E_p_now"] > 0
+
+
+def test_the_verlet_list_was_made_anew_and_histories_carried_across(results):
+    for case in CASES:
+        assert results[case]["arrays"]["rebuilds"] >= 5  # each one hands every contact's history on
+
+
+def test_what_the_array_step_does_not_do_is_refused_by_name(results):
+    r = results["refusals"]
+    assert r["damping"].startswith("ArrayStep: the integrator has damping 0.3")
+    assert r["no granule"].startswith("ArrayStep.adopt: the scene has no granule")
+    assert r["other material"] == "ArrayStep.adopt: body 7 has another material than the granules"

@@ -1,0 +1,100 @@
+"""Short impacts on a small random channel (tests/yade_drivers/lean_step.py's), once with the scenes'
+own step and once with ArrayStep (yade_scripts/ArrayStep.hpp), from the same start: positions,
+velocities, forces, contacts, energies, the piston work and the stability watch, every few hundred
+steps, to a JSON file.
+
+    bin/yade -n -x tests/yade_drivers/array_step.py OUT.json
+
+Cases: brake (contacts made, yielded, unloaded and broken); hertz (the elastic switch); handed_over
+(Brake, the array step adopting a scene whose contacts already carry a history). tests/test_array_step.py
+compares the two steps.
+"""
+
+import json
+import sys
+
+import numpy as np
+from yade import wrapper
+
+from protocol.store import ROOT
+
+sys.path.insert(0, str(ROOT / "tests" / "yade_drivers"))  # YADE runs a script without its folder on the path
+from lean_step import small_packing  # noqa: E402
+
+from contact_law import Material  # noqa: E402
+from yade_scripts import scene  # noqa: E402
+from yade_scripts.laws import brake_law, run_checked, use_array_step  # noqa: E402
+
+O = wrapper.Omega()
+CASES = {"brake": dict(elastic=False, before=0), "hertz": dict(elastic=True, before=0),
+         "handed_over": dict(elastic=False, before=1500)}
+CHUNKS, STEPS = 6, 500  # records every STEPS steps
+OVERLAP_FRACTION = 0.05
+
+
+def snapshot(law, probe):
+    g = scene.granule_arrays()
+    c = law.contactArrays()
+    order = np.lexsort((c["id2"], c["id1"]))
+    return {"pos": g.pos.tolist(), "vel": g.vel.tolist(), "force": g.force.tolist(),
+            "piston_force": O.forces.f(scene.LEFT)[0], "piston_x": O.bodies[scene.LEFT].state.pos[0],
+            "contacts": {k: np.asarray(v)[order].tolist() for k, v in c.items()},
+            "U": law.elasticEnergy(), "E_p_total": law.totalPlasticDissipation(), "E_p_now": law.plasticEnergy(),
+            "W": probe.work, "counts": dict(probe.contactCounts(OVERLAP_FRACTION)),
+            "critical_dt": probe.criticalDt, "kn_max": probe.knMax}
+
+
+def impact(case, step):
+    options = CASES[case]
+    scene.build(small_packing(), Material.brass260(), elastic=options["elastic"])
+    velocities = np.random.default_rng(7).uniform(-3.0, 3.0, (len(O.bodies), 2))  # contacts made and broken
+    for body in O.bodies:
+        if body.id >= scene.FIRST_GRANULE:
+            body.state.vel = (*velocities[body.id], 0)
+    O.bodies[scene.LEFT].state.vel = (20.0, 0, 0)
+    O.dt = 2e-6
+    if options["before"]:
+        run_checked(options["before"])  # the scene's own step makes and loads contacts first
+    if step == "arrays":
+        law = probe = use_array_step(scene.FIRST_GRANULE, stability_period=10)
+        publish = law.publish
+    else:
+        law = brake_law()
+        probe = wrapper.ImpactProbe(ids=[scene.LEFT], stabilityPeriod=10)
+        O.engines = O.engines[:-1] + [probe, O.engines[-1]]  # after the forces, before the motion
+        publish = lambda: None  # noqa: E731
+    probe.markContacts()
+    out = []
+    for _ in range(CHUNKS):
+        run_checked(STEPS)
+        publish()
+        out.append(snapshot(law, probe))
+    extra = {"rebuilds": law.rebuilds, "candidates": law.candidates} if step == "arrays" else {}
+    return {"snapshots": out, **extra}
+
+
+def refusals():
+    """What use_array_step and ArrayStep.adopt say of scenes the array step does not do."""
+    out = {}
+    for name, spoil in (("damping", lambda: setattr(scene.newton(), "damping", 0.3)),
+                        ("no granule", None), ("other material", lambda: setattr(O.bodies[7], "material", wrapper.FrictMat()))):
+        scene.build(small_packing(), Material.brass260(), elastic=False)
+        if spoil:
+            spoil()
+        try:
+            use_array_step(len(O.bodies) if name == "no granule" else scene.FIRST_GRANULE)
+            out[name] = None
+        except ValueError as error:
+            out[name] = str(error)
+    return out
+
+
+def main(out):
+    results = {case: {step: impact(case, step) for step in ("yade", "arrays")} for case in CASES}
+    results["refusals"] = refusals()
+    with open(out, "w") as f:
+        json.dump(results, f)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])

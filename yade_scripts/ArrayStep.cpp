@@ -1,0 +1,417 @@
+// See ArrayStep.hpp. Every contact's geometry and force is computed with the operations, in the
+// order, of the scenes' own step (contact_law/NormalScGeom.cpp, Brake.cpp, SphereNewtonIntegrator):
+// only the order in which a granule's contact forces are summed differs, so the two steps agree to
+// round-off (tests/test_array_step.py).
+
+#include "ArrayStep.hpp"
+#include <core/Omega.hpp>
+#include <core/Scene.hpp>
+#include <pkg/common/Box.hpp>
+#include <pkg/common/ElastMat.hpp>
+#include <pkg/common/Sphere.hpp>
+#include <pkg/dem/ScGeom.hpp>
+
+#include <algorithm>
+#include <numeric>
+#include <unordered_map>
+
+namespace yade { // Cannot have #include directive inside.
+
+YADE_PLUGIN((ArrayStep));
+CREATE_LOGGER(ArrayStep);
+
+namespace {
+	uint64_t pairKey(Body::id_t a, Body::id_t b)
+	{
+		if (a > b) std::swap(a, b);
+		return (uint64_t(uint32_t(a)) << 32) | uint32_t(b);
+	}
+	[[noreturn]] void refuse(const std::string& what) { throw std::invalid_argument("ArrayStep.adopt: " + what); }
+	double attr(const Serializable& s, const char* name)
+	{
+		const boost::python::dict d = s.pyDict();
+		if (!d.has_key(name)) refuse(s.getClassName() + " has no attribute " + name);
+		return boost::python::extract<double>(d[name]);
+	}
+}
+
+/******************** taking the scene and giving it back *******/
+
+brake_law::Pair ArrayStep::pairFor(double R1, double R2) const
+{
+	const double R_star = brake_law::effective_radius(R1, R2);
+	return brake_law::pair_of(scales, R_star, brake_law::plastic_coeff(scales, brake_law::plastic_radius(scales, R_star)));
+}
+
+void ArrayStep::adopt()
+{
+	scene = Omega::instance().getScene().get();
+	auto& bodies = *scene->bodies;
+	if (Body::id_t(bodies.size()) <= first) refuse("the scene has no granule (no body with id >= first = " + std::to_string(first) + ")");
+	const shared_ptr<Material> material = bodies[first] ? bodies[first]->material : nullptr;
+	if (!material || material->getClassName() != "BrakeMat") refuse("granule " + std::to_string(first) + " has no BrakeMat");
+	young   = static_cast<const ElastMat*>(material.get())->young;
+	poisson = static_cast<const ElastMat*>(material.get())->poisson;
+	sigma_y = attr(*material, "sigma_y");
+	n       = attr(*material, "n");
+	p0      = attr(*material, "p0");
+	scales  = brake_law::scales_of(brake_law::effective_modulus(young, poisson, young, poisson), sigma_y, n, p0);
+
+	walls.clear();
+	std::vector<Body::id_t> granules;
+	for (const auto& b : bodies) {
+		if (!b) continue;
+		if (b->material != material) refuse("body " + std::to_string(b->id) + " has another material than the granules");
+		if (b->id >= first) {
+			if (!dynamic_cast<const Sphere*>(b->shape.get())) refuse("body " + std::to_string(b->id) + " (>= first) is not a sphere");
+			granules.push_back(b->id);
+		}
+	}
+	double cx = 0, cy = 0; // the granules' centroid: which side of each wall they are on
+	for (const auto g : granules) {
+		cx += bodies[g]->state->pos[0] / granules.size();
+		cy += bodies[g]->state->pos[1] / granules.size();
+	}
+	for (Body::id_t w = 0; w < first; ++w) {
+		const auto box = bodies[w] ? dynamic_cast<const Box*>(bodies[w]->shape.get()) : nullptr;
+		if (!box) refuse("body " + std::to_string(w) + " (< first) is not a box wall");
+		const State& s    = *bodies[w]->state;
+		const int    axis = box->extents[0] <= box->extents[1] ? 0 : 1; // a wall is thin across its face
+		if (s.vel[1 - axis] != 0 || s.vel[2] != 0) refuse("wall " + std::to_string(w) + " moves along its face");
+		Wall wall;
+		wall.id     = w;
+		wall.axis   = axis;
+		wall.side   = (axis == 0 ? cx : cy) > s.pos[axis] ? 1 : -1;
+		wall.centre = s.pos[axis];
+		wall.half   = box->extents[axis];
+		wall.vel    = s.vel[axis];
+		walls.push_back(wall);
+	}
+
+	// granules in the order of a grid of cells two largest radii wide, along x then y
+	double r_max = 0;
+	for (const auto g : granules)
+		r_max = std::max(r_max, double(static_cast<const Sphere*>(bodies[g]->shape.get())->radius));
+	const auto cellOf = [&](Body::id_t g) {
+		const Vector3r& p = bodies[g]->state->pos;
+		return std::make_pair(long(std::floor(p[0] / (2 * r_max))), long(std::floor(p[1] / (2 * r_max))));
+	};
+	std::stable_sort(granules.begin(), granules.end(), [&](Body::id_t a, Body::id_t b) { return cellOf(a) < cellOf(b); });
+	const size_t count = granules.size();
+	id = granules;
+	for (auto* v : { &x, &y, &vx, &vy, &fx, &fy, &mass, &radius, &x0, &y0 })
+		v->assign(count, 0);
+	for (size_t i = 0; i < count; ++i) {
+		const State& s = *bodies[id[i]]->state;
+		x[i] = s.pos[0], y[i] = s.pos[1], vx[i] = s.vel[0], vy[i] = s.vel[1], mass[i] = s.mass;
+		radius[i] = static_cast<const Sphere*>(bodies[id[i]]->shape.get())->radius;
+	}
+
+	// the real contacts and their histories: they are the array step's from now on
+	std::unordered_map<uint64_t, Contact> known;
+	for (const auto& I : *scene->interactions) {
+		if (!I->isReal() || !I->phys) continue;
+		if (I->phys->getClassName() != "BrakePhys") refuse("contact " + std::to_string(I->getId1()) + "-" + std::to_string(I->getId2()) + " is not a BrakePhys");
+		const Serializable& p = *I->phys;
+		Contact             c;
+		c.history  = { attr(p, "d_max"), attr(p, "F_max"), attr(p, "d_R"), attr(p, "Rbar"), attr(p, "W_L"), attr(p, "E_p") };
+		c.yielded  = boost::python::extract<bool>(p.pyDict()["yielded"]);
+		c.d = attr(p, "d"), c.F = attr(p, "F"), c.kn = attr(p, "kn");
+		if (const auto geom = dynamic_cast<const ScGeom*>(I->geom.get())) c.nx = geom->normal[0], c.ny = geom->normal[1];
+		c.touching = true;
+		known.emplace(pairKey(I->getId1(), I->getId2()), c);
+	}
+	scene->interactions->clear();
+	makeVerletList(known);
+	adopted = true;
+}
+
+void ArrayStep::publish()
+{
+	if (!adopted) throw std::logic_error("ArrayStep.publish: adopt() the scene first");
+	auto& bodies = *scene->bodies;
+	scene->forces.reset(scene->iter, /*resetAll*/ false);
+	for (size_t i = 0; i < id.size(); ++i) {
+		State& s  = *bodies[id[i]]->state;
+		s.pos[0]  = x[i], s.pos[1] = y[i], s.vel[0] = vx[i], s.vel[1] = vy[i];
+		scene->forces.addForce(id[i], Vector3r(fx[i], fy[i], 0));
+	}
+	for (const Wall& w : walls) {
+		Vector3r f = Vector3r::Zero();
+		f[w.axis]  = w.force;
+		scene->forces.addForce(w.id, f);
+	}
+}
+
+/******************** the Verlet list *******/
+
+void ArrayStep::makeVerletList(std::unordered_map<uint64_t, Contact>& known)
+{
+	const size_t count = id.size();
+	const double r_min = *std::min_element(radius.begin(), radius.end());
+	const double r_max = *std::max_element(radius.begin(), radius.end());
+	const double reach = skin * r_min; // the skin, in metres
+	const double cell  = 2 * r_max + reach;
+	const double xmin = *std::min_element(x.begin(), x.end()), ymin = *std::min_element(y.begin(), y.end());
+	const long   nx_c = long((*std::max_element(x.begin(), x.end()) - xmin) / cell) + 1;
+	const long   ny_c = long((*std::max_element(y.begin(), y.end()) - ymin) / cell) + 1;
+	// a counting sort of the granules by cell
+	std::vector<long>   cellOf(count), start(nx_c * ny_c + 1, 0);
+	std::vector<size_t> sorted(count);
+	for (size_t i = 0; i < count; ++i) {
+		cellOf[i] = long((x[i] - xmin) / cell) * ny_c + long((y[i] - ymin) / cell);
+		++start[cellOf[i] + 1];
+	}
+	std::partial_sum(start.begin(), start.end(), start.begin());
+	std::vector<long> fill(start.begin(), start.end() - 1);
+	for (size_t i = 0; i < count; ++i)
+		sorted[fill[cellOf[i]]++] = i;
+
+	std::vector<Contact> next;
+	next.reserve(contacts.size() + 16);
+	const auto keep = [&](Contact c, uint64_t key) {
+		const auto found = known.find(key);
+		if (found != known.end()) {
+			c.history = found->second.history, c.yielded = found->second.yielded, c.touching = found->second.touching;
+			c.d = found->second.d, c.F = found->second.F, c.kn = found->second.kn, c.nx = found->second.nx, c.ny = found->second.ny;
+		}
+		next.push_back(c);
+	};
+	for (size_t i = 0; i < count; ++i) {
+		const long cx = cellOf[i] / ny_c, cy = cellOf[i] % ny_c;
+		for (long ax = std::max(0L, cx - 1); ax <= std::min(nx_c - 1, cx + 1); ++ax)
+			for (long ay = std::max(0L, cy - 1); ay <= std::min(ny_c - 1, cy + 1); ++ay)
+				for (long k = start[ax * ny_c + ay]; k < start[ax * ny_c + ay + 1]; ++k) {
+					size_t j = sorted[k];
+					if (j <= i) continue;
+					const double dx = x[j] - x[i], dy = y[j] - y[i], within = radius[i] + radius[j] + reach;
+					if (dx * dx + dy * dy > within * within) continue;
+					Contact c;
+					c.i = int(id[i] < id[j] ? i : j), c.j = int(id[i] < id[j] ? j : i); // normal from id1 to id2
+					c.pair           = pairFor(radius[i], radius[j]);
+					c.history.R_bar  = c.pair.R_star;
+					keep(c, pairKey(id[i], id[j]));
+				}
+		for (size_t w = 0; w < walls.size(); ++w) {
+			const Wall&  wall = walls[w];
+			const double gap  = wall.side * ((wall.axis == 0 ? x[i] : y[i]) - wall.centre) - wall.half;
+			if (gap > radius[i] + reach) continue;
+			Contact c;
+			c.i = int(i), c.j = -1 - int(w);
+			c.pair          = pairFor(std::numeric_limits<double>::infinity(), radius[i]);
+			c.history.R_bar = c.pair.R_star;
+			keep(c, pairKey(wall.id, id[i]));
+		}
+	}
+	contacts.swap(next);
+	x0 = x, y0 = y;
+	for (auto& w : walls)
+		w.centre0 = w.centre;
+	candidates = long(contacts.size());
+	++rebuilds;
+}
+
+bool ArrayStep::verletListStale() const
+{
+	const double half = 0.5 * skin * *std::min_element(radius.begin(), radius.end());
+	for (const auto& w : walls)
+		if (std::abs(w.centre - w.centre0) > half) return true;
+	double moved = 0; // squared
+	for (size_t i = 0; i < x.size(); ++i)
+		moved = std::max(moved, (x[i] - x0[i]) * (x[i] - x0[i]) + (y[i] - y0[i]) * (y[i] - y0[i]));
+	return moved > half * half;
+}
+
+/******************** the step *******/
+
+void ArrayStep::touch(Contact& c, double d, double nx_, double ny_)
+{
+	double F;
+	if (elastic) {
+		F         = c.pair.hertz(d);
+		c.kn      = 1.5 * c.pair.kno * std::sqrt(d);
+		c.yielded = d > c.pair.d_y;
+	} else {
+		const brake_law::Response step = brake_law::respond(c.pair, d, c.history);
+		F                              = step.F;
+		if (step.virgin && brake_law::yielded(c.pair, c.history)) c.yielded = true;
+		if (step.dE_p > 0) plasticDissipation += step.dE_p;
+		c.kn = 1.5 * c.pair.kno * std::sqrt(std::max(d, c.history.d_max));
+	}
+	c.touching = true, c.d = d, c.F = F, c.nx = nx_, c.ny = ny_;
+}
+
+// separation ends the contact and its history, as the law's interaction is removed
+void ArrayStep::separate(Contact& c)
+{
+		if (!c.touching) return;
+		const double R_star = c.pair.R_star;
+		c.history = {}, c.history.R_bar = R_star;
+		c.touching = c.yielded = false, c.d = c.F = c.kn = 0;
+}
+
+void ArrayStep::computeForces()
+{
+	std::fill(fx.begin(), fx.end(), 0.0);
+	std::fill(fy.begin(), fy.end(), 0.0);
+	for (auto& w : walls)
+		w.force = 0;
+	for (auto& c : contacts) {
+		const size_t i = size_t(c.i);
+		if (c.j >= 0) { // Ig2_Sphere_Sphere_NormalScGeom's operations
+			const size_t j = size_t(c.j);
+			const double r = radius[i] + radius[j], dx = x[j] - x[i], dy = y[j] - y[i];
+			const double squared = dx * dx + dy * dy;
+			if (!c.touching && squared > r * r) continue;
+			const double distance = std::sqrt(squared), d = r - distance;
+			if (d <= 0) {
+				separate(c);
+				continue;
+			}
+			touch(c, d, dx / distance, dy / distance);
+			const double Fx = c.F * c.nx, Fy = c.F * c.ny;
+			fx[i] -= Fx, fy[i] -= Fy, fx[j] += Fx, fy[j] += Fy;
+		} else { // Ig2_Box_Sphere_NormalScGeom's, for a sphere off the face of an axis-aligned box
+			Wall&        w   = walls[size_t(-1 - c.j)];
+			const double gap = w.side * ((w.axis == 0 ? x[i] : y[i]) - w.centre) - w.half;
+			const double d   = radius[i] - gap;
+			if (d <= 0) {
+				separate(c);
+				continue;
+			}
+			touch(c, d, w.axis == 0 ? w.side : 0.0, w.axis == 1 ? w.side : 0.0);
+			(w.axis == 0 ? fx[i] : fy[i]) += c.F * w.side;
+			w.force -= c.F * w.side;
+		}
+	}
+}
+
+void ArrayStep::move(double dt)
+{
+	for (size_t i = 0; i < x.size(); ++i) { // SphereNewtonIntegrator, no damping, no gravity
+		vx[i] += dt * (fx[i] / mass[i]);
+		vy[i] += dt * (fy[i] / mass[i]);
+		x[i] += vx[i] * dt;
+		y[i] += vy[i] * dt;
+	}
+	for (auto& w : walls) {
+		w.centre += w.vel * dt;
+		State& s    = *(*scene->bodies)[w.id]->state; // the walls' bodies move with the step
+		s.pos[w.axis] = w.centre;
+	}
+}
+
+void ArrayStep::action()
+{
+	if (!adopted) throw std::logic_error("ArrayStep: adopt() the scene before the first step");
+	if (verletListStale()) {
+		std::unordered_map<uint64_t, Contact> known;
+		for (const auto& c : contacts)
+			if (c.touching || c.history.d_max > 0) known.emplace(pairKey(id1(c), id2(c)), c);
+		makeVerletList(known);
+	}
+	computeForces();
+	for (auto& w : walls) { // ImpactProbe's trapezoidal work, with the force by the wall on the granules
+		const double onGranules = -w.force;
+		if (w.prevDt > 0) work += 0.5 * (w.prevForce + onGranules) * w.prevVel * w.prevDt;
+		w.prevForce = onGranules, w.prevVel = w.vel, w.prevDt = scene->dt;
+	}
+	if (stabilityPeriod > 0 && scene->iter % stabilityPeriod == 0) checkStability();
+	move(scene->dt);
+}
+
+/******************** what the recorders ask *******/
+
+Real ArrayStep::elasticEnergy() const
+{
+	Real U = 0;
+	for (const auto& c : contacts)
+		if (c.touching) U += brake_law::elastic_energy(c.F, c.d, c.history.d_R);
+	return U;
+}
+
+Real ArrayStep::plasticEnergy() const
+{
+	Real E = 0;
+	for (const auto& c : contacts)
+		if (c.touching) E += c.history.E_p;
+	return E;
+}
+
+boost::python::dict ArrayStep::contactArrays() const
+{
+	namespace py = boost::python;
+	const char* names[] = { "id1", "id2", "d", "F", "d_max", "F_max", "E_p", "F_y", "kn", "yielded", "nx", "ny", "nz" };
+	std::vector<const Contact*> touching; // in the order of (id1, id2), whatever the list's
+	for (const auto& c : contacts)
+		if (c.touching) touching.push_back(&c);
+	std::sort(touching.begin(), touching.end(), [this](const Contact* a, const Contact* b) {
+		return std::make_pair(id1(*a), id2(*a)) < std::make_pair(id1(*b), id2(*b));
+	});
+	std::vector<py::list> columns(13);
+	for (const Contact* contact : touching) {
+		const Contact& c = *contact;
+		const py::object values[] = { py::object(id1(c)), py::object(id2(c)),           py::object(c.d),     py::object(c.F),
+		                              py::object(c.history.d_max), py::object(c.history.F_max), py::object(c.history.E_p),
+		                              py::object(c.pair.F_y),     py::object(c.kn),            py::object(c.yielded),
+		                              py::object(c.nx),           py::object(c.ny),            py::object(0.0) };
+		for (size_t k = 0; k < 13; ++k)
+			columns[k].append(values[k]);
+	}
+	py::dict out;
+	for (size_t k = 0; k < 13; ++k)
+		out[names[k]] = columns[k];
+	return out;
+}
+
+void ArrayStep::markContacts()
+{
+	marked.clear();
+	for (const auto& c : contacts)
+		if (c.touching) marked.insert(pairKey(id1(c), id2(c)));
+}
+
+boost::python::dict ArrayStep::contactCounts(Real overlapFraction) const
+{
+	long n_ = 0, fresh = 0;
+	Real ratio = 0;
+	for (const auto& c : contacts) {
+		if (!c.touching) continue;
+		++n_;
+		if (!marked.count(pairKey(id1(c), id2(c)))) ++fresh;
+		const double diameter = c.j >= 0 ? radius[size_t(c.i)] + radius[size_t(c.j)] : 2 * radius[size_t(c.i)];
+		ratio                 = std::max(ratio, c.d / (overlapFraction * diameter));
+	}
+	boost::python::dict out;
+	out["n_contacts"]        = n_;
+	out["n_new"]             = fresh;
+	out["max_overlap_ratio"] = ratio;
+	return out;
+}
+
+void ArrayStep::checkStability()
+{
+	std::vector<double> kx(id.size(), 0), ky(id.size(), 0);
+	for (const auto& c : contacts) {
+		if (!c.touching || c.kn <= 0) continue;
+		const double sx = c.kn * (c.nx * c.nx), sy = c.kn * (c.ny * c.ny);
+		kx[size_t(c.i)] += sx, ky[size_t(c.i)] += sy;
+		if (c.j >= 0) kx[size_t(c.j)] += sx, ky[size_t(c.j)] += sy;
+		knMax = std::max(knMax, c.kn);
+	}
+	criticalDt = std::numeric_limits<Real>::infinity();
+	for (size_t i = 0; i < id.size(); ++i) {
+		const double K = std::max(kx[i], ky[i]);
+		if (K > 0) criticalDt = std::min(criticalDt, 2 * std::sqrt(mass[i] / K));
+	}
+	minCriticalDt = std::min(minCriticalDt, criticalDt);
+	maxDtRatio    = std::max(maxDtRatio, scene->dt / criticalDt);
+}
+
+void ArrayStep::resetStability()
+{
+	criticalDt = minCriticalDt = std::numeric_limits<Real>::infinity();
+	knMax = maxDtRatio = 0;
+}
+
+} // namespace yade
