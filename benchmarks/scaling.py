@@ -1,10 +1,10 @@
 """How the step's cost grows with the channel, from the study's 0.4 m x 4 m (1,375 granules) to 16
 times as many granules, in two shapes: wider (0.4 to 6.4 m across, 4 m long) and longer (0.4 m
-across, 4 to 64 m long). The step is the campaign impact's (yade_scripts/scene.py's engines, Brake,
-P0 = 102 kPa, u_p = 10 m/s, dt = 1e-7 s; benchmarks/yade_steps.py, one thread), timed as the
-scenes run it (the memory prefetch of the interaction loop and the integrator, malloc's heap in
-huge pages) and as before (neither), the fastest of interleaved rounds; the peak memory (RSS) of
-each process. The exponent b of cost per step ~ N^b is the
+across, 4 to 64 m long). Brake, P0 = 102 kPa, u_p = 10 m/s, dt = 1e-7 s, one thread
+(benchmarks/yade_steps.py): the impacts' step on arrays (yade_scripts/ArrayStep.hpp, with its
+stability watch every 10 steps, as the runs), YADE's engines as the scenes run them (the memory
+prefetch of the interaction loop and the integrator, malloc's heap in huge pages), and YADE's
+engines without either; the fastest of interleaved rounds; the peak memory (RSS) of each process. The exponent b of cost per step ~ N^b is the
 least-squares slope of log cost against log N, per shape (b = 1: a flat cost per granule-step).
 
 The states: the study's jammed Brake state, and for the larger channels copies of it tiled along
@@ -40,8 +40,10 @@ BASE = Channel()  # 0.4 m x 4 m, 1375 granules
 #: copies of the base channel (along x, across y) and the shape they make
 TILINGS = ((1, 1, "both"), (1, 2, "wider"), (1, 4, "wider"), (1, 8, "wider"), (1, 16, "wider"),
            (2, 1, "longer"), (4, 1, "longer"), (8, 1, "longer"), (16, 1, "longer"))
-#: granule-steps timed per configuration (steps = this / N, at least MIN_STEPS)
+#: granule-steps timed per configuration (steps = this / N, at least MIN_STEPS), of YADE's engines;
+#: the array step, some 5x faster, takes ARRAY_FACTOR times as many
 GRANULE_STEPS = 2e6
+ARRAY_FACTOR = 5
 MIN_STEPS = 200
 
 
@@ -83,18 +85,21 @@ def tile(source: Path, nx, ny, out: Path) -> Path:
     return out
 
 
-#: the two steps timed, (options of benchmarks/yade_steps.py, environment): the scenes' (the
-#: prefetch of the interaction loop and the integrator at their defaults, malloc's heap in huge
-#: pages as bin/yade sets it) and the step before them (neither)
-STEPS = {"": ([], {}), "_no_prefetch": (["--prefetch", 0], {"YADE_HUGE_PAGES": "0"})}
+#: the steps timed, (options of benchmarks/yade_steps.py, environment, steps factor): the array step
+#: of the impacts; YADE's engines as the scenes run them (the prefetch of the interaction loop and
+#: the integrator at their defaults, malloc's heap in huge pages as bin/yade sets it); and YADE's
+#: engines without either
+STEPS = {"": (["--array-step", "--probe", 10], {}, ARRAY_FACTOR), "_yade": ([], {}, 1),
+         "_no_prefetch": (["--prefetch", 0], {"YADE_HUGE_PAGES": "0"}, 1)}
+LABELS = {"": "array step", "_yade": "YADE's engines", "_no_prefetch": "YADE's, no prefetch, no huge pages"}
 
 
 def steps_rate(state: Path, steps: int, step) -> dict:
     """benchmarks/yade_steps.py on the state, one thread: its rates and the process's peak memory."""
-    options, env = step
+    options, env, factor = step
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out.json"
-        _, rss = run_yade(["benchmarks/yade_steps.py", state, "brake", steps, out, *options], env=env)
+        _, rss = run_yade(["benchmarks/yade_steps.py", state, "brake", steps * factor, out, *options], env=env)
         return {**json.loads(out.read_text()), "rss_mb": rss}
 
 
@@ -132,10 +137,11 @@ def measure(repeats, jam_up_to):
                 row[f"cpu_us_per_granule_step{name}"] = 1e6 / (best * n)
                 row[f"us_per_granule_step{name}"] = 1e6 / (max(m["steps_per_s"] for m in mine) * n)
                 row[f"spread{name}"] = 1 - min(m["steps_per_cpu_s"] for m in mine) / best
-            mine = timings[i, ""]
-            row.update(steps=steps, contacts=mine[0]["contacts"], visited=mine[0]["visited"],
-                       rss_mb=max(m["rss_mb"] for m in mine),
-                       engine_share={k: v / sum(mine[0]["engine_s"].values()) for k, v in mine[0]["engine_s"].items()})
+                row[f"rss_mb{name}"] = max(m["rss_mb"] for m in mine)
+            yade = timings[i, "_yade"]
+            row.update(steps=steps, contacts=yade[0]["contacts"], visited=yade[0]["visited"],
+                       rebuilds=timings[i, ""][0]["collider_runs"],
+                       engine_share={k: v / sum(yade[0]["engine_s"].values()) for k, v in yade[0]["engine_s"].items()})
             rows.append(row)
     return pd.DataFrame(rows)
 
@@ -147,22 +153,22 @@ def exponent(table, shape, column):
 
 
 def figure(table, path):
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
     for shape, marker in (("wider", "o"), ("longer", "s")):
         mine = table[(table["shape"] == shape) | (table["shape"] == "both")].sort_values("granules")
-        b, b0 = exponent(table, shape, "cpu_us_per_granule_step"), exponent(table, shape, "cpu_us_per_granule_step_no_prefetch")
-        ax.plot(mine.granules, mine.cpu_us_per_granule_step, marker + "-", label=f"{shape}, the step (b = {b:.2f})")
-        ax.plot(mine.granules, mine.cpu_us_per_granule_step_no_prefetch, marker + "--", mfc="none",
-                label=f"{shape}, before: no prefetch, no huge pages (b = {b0:.2f})")
+        for name, style in (("", "-"), ("_yade", "--"), ("_no_prefetch", ":")):
+            b = exponent(table, shape, f"cpu_us_per_granule_step{name}")
+            ax.plot(mine.granules, mine[f"cpu_us_per_granule_step{name}"], marker + style, mfc="none" if name else None,
+                    label=f"{shape}, {LABELS[name]} (b = {b:.2f})")
     ax.set_xscale("log")
+    ax.set_yscale("log")
     ticks = sorted(set(table.granules))
     ax.set_xticks(ticks, [str(int(n)) for n in ticks])
     ax.minorticks_off()
-    ax.set_ylim(0, None)
     ax.set_xlabel("granules N")
     ax.set_ylabel("CPU time per granule-step (µs)")
     ax.set_title("Brake step, one thread; cost per step ~ N^b")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7)
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
@@ -171,35 +177,40 @@ def figure(table, path):
 
 def markdown(table, a):
     lines = [f"Step cost against channel size: Brake, P0 = {P0 / 1e3:g} kPa, u_p = 10 m/s, dt = 1e-7 s, one thread, "
-             f"{GRANULE_STEPS:.0e} granule-steps per configuration (at least {MIN_STEPS} steps), the fastest of "
-             f"{a.repeats} interleaved rounds (spread: (fastest - slowest) / fastest, by CPU time); the step as the "
-             "scenes run it (the memory prefetch of the interaction loop and the integrator, malloc's heap in huge "
-             "pages: bin/yade) and before (neither: --prefetch 0, YADE_HUGE_PAGES=0). "
-             "States: the study's jammed state and tiled copies of it (benchmarks/tiled_state.py). Jamming: a "
-             "fresh state by yade_scripts/run.py --jam_only, the whole process (minimisation alone in brackets). "
-             "RSS: the process's peak resident memory.", "",
-             "| channel | granules | state | contacts | µs of CPU per granule-step | before | µs of wall time, "
-             "the step | steps | peak RSS (MB) | jamming (s) | its peak RSS (MB) |",
-             "|" + "---|" * 11]
+             f"{GRANULE_STEPS:.0e} granule-steps per configuration for YADE's engines and {ARRAY_FACTOR} times as many "
+             f"for the array step (at least {MIN_STEPS} steps), the fastest of {a.repeats} interleaved rounds (spread: "
+             "(fastest - slowest) / fastest, by CPU time). The array step: the impacts' (yade_scripts/ArrayStep.hpp, its "
+             "stability watch every 10 steps); YADE's engines as the scenes ran them (the memory prefetch of the "
+             "interaction loop and the integrator, malloc's heap in huge pages: bin/yade); and without either "
+             "(--prefetch 0, YADE_HUGE_PAGES=0). States: the study's jammed state and tiled copies of it "
+             "(benchmarks/tiled_state.py). Jamming: a fresh state by yade_scripts/run.py --jam_only, the whole process "
+             "(minimisation alone in brackets). RSS: the process's peak resident memory.", "",
+             "| channel | granules | state | contacts | µs of CPU per granule-step, array step | YADE's engines | "
+             "no prefetch | array step / YADE's | µs of wall time, array step | Verlet lists | peak RSS (MB), array step "
+             "| YADE's | jamming (s) | its peak RSS (MB) |",
+             "|" + "---|" * 14]
     for _, r in table.iterrows():
         jam = "" if pd.isna(r.get("jam_s")) else f"{r.jam_s:.1f}" + (
             "" if pd.isna(r.get("minimisation_s")) else f" ({r.minimisation_s:.1f})")
         jam_rss = "" if pd.isna(r.get("jam_rss_mb")) else f"{r.jam_rss_mb:.0f}"
         lines.append(f"| {r.width:g} m x {r.length:g} m | {int(r.granules)} | {r.state} | {int(r.contacts)} | "
-                     f"{r.cpu_us_per_granule_step:.3f} ({r.spread:.0%}) | {r.cpu_us_per_granule_step_no_prefetch:.3f} "
-                     f"({r.spread_no_prefetch:.0%}) | {r.us_per_granule_step:.3f} | {int(r.steps)} | {r.rss_mb:.0f} | "
-                     f"{jam} | {jam_rss} |")
-    lines += ["", "Cost per step ~ N^b (least squares of log cost against log N, the base channel and each shape's):", "",
-              "| shape | b, the step | b, before | largest / smallest µs per granule-step, the step | before |",
-              "|---|---|---|---|---|"]
+                     f"{r.cpu_us_per_granule_step:.4f} ({r.spread:.0%}) | {r.cpu_us_per_granule_step_yade:.3f} "
+                     f"({r.spread_yade:.0%}) | {r.cpu_us_per_granule_step_no_prefetch:.3f} ({r.spread_no_prefetch:.0%}) | "
+                     f"{r.cpu_us_per_granule_step / r.cpu_us_per_granule_step_yade:.3f} | {r.us_per_granule_step:.4f} | "
+                     f"{int(r.rebuilds)} | {r.rss_mb:.0f} | {r.rss_mb_yade:.0f} | {jam} | {jam_rss} |")
+    lines += ["", "Cost per step ~ N^b (least squares of log cost against log N, the base channel and each shape's), and "
+              "the largest over the smallest cost per granule-step:", "",
+              "| shape | " + " | ".join(f"b, {LABELS[n]} | largest / smallest" for n in STEPS) + " |",
+              "|---|" + "---|---|" * len(STEPS)]
     for shape in ("wider", "longer"):
         mine = table[(table["shape"] == shape) | (table["shape"] == "both")]
-        ratio = mine.cpu_us_per_granule_step.max() / mine.cpu_us_per_granule_step.min()
-        before = mine.cpu_us_per_granule_step_no_prefetch.max() / mine.cpu_us_per_granule_step_no_prefetch.min()
-        lines.append(f"| {shape} | {exponent(table, shape, 'cpu_us_per_granule_step'):.3f} | "
-                     f"{exponent(table, shape, 'cpu_us_per_granule_step_no_prefetch'):.3f} | {ratio:.2f} | {before:.2f} |")
+        cells = []
+        for name in STEPS:
+            column = mine[f"cpu_us_per_granule_step{name}"]
+            cells.append(f"{exponent(table, shape, f'cpu_us_per_granule_step{name}'):.3f} | {column.max() / column.min():.2f}")
+        lines.append(f"| {shape} | " + " | ".join(cells) + " |")
     for _, r in table.iloc[[0, -1]].iterrows():
-        lines += ["", f"Where the step goes at {int(r.granules)} granules (YADE's engine timers, the step): "
+        lines += ["", f"Where YADE's step goes at {int(r.granules)} granules (its engine timers): "
                   + ", ".join(f"{k} {v:.0%}" for k, v in r.engine_share.items()) + "."]
     return "\n".join(lines) + "\n"
 
@@ -208,7 +219,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(prog="python3 -m benchmarks.scaling", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--repeats", type=int, default=3,
-                   help="rounds over all sizes, the step and the one before, interleaved; each keeps its fastest")
+                   help="rounds over all sizes and steps, interleaved; each keeps its fastest")
     p.add_argument("--jam-up-to", type=int, default=5500,
                    help="jam fresh states of the channels up to this many granules for the jamming column")
     a = p.parse_args(argv)

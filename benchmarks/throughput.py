@@ -4,7 +4,7 @@ measured in this run. LAMMPS runs three inputs of the same physics: the cross-ch
 a region), the fixed walls as planes, and the fastest found (the baseline; their kinetic energies
 are compared step by step). YADE runs the scenes' lean step and, beside it, YADE's own geometry and
 integrator (the step before the lean one), two other Verlet distances of the collider, and the impact
-probe's stability watch. Prints a table (steps/s of wall and of CPU time, granule-steps/s, ratios
+probe's stability watch; and the impacts' step on arrays (yade_scripts/ArrayStep.hpp). Prints a table (steps/s of wall and of CPU time, granule-steps/s, ratios
 to the LAMMPS baseline, interactions visited per step against real contacts, where YADE's time
 goes by engine), the cost of a record against a step, and, where `perf` works, where the Brake
 step goes by function group, lean and standard. Writes results/benchmark/throughput.{csv,md}.
@@ -44,6 +44,7 @@ LAMMPS_INPUTS = {
              dict(fixed_walls="plane", neigh_every=10, rotations=False, enforce_2d=False, piston_force=False)),
 }
 BASELINE = "fast"
+ARRAY_STEP_ROW = "brake, array step (the impacts' step)"
 
 
 def state(law: str) -> Path:
@@ -177,7 +178,11 @@ def measurements(hertz_state, brake_state, steps):
 
     def of_yade(st, law, threads, options=()):
         return lambda: yade(st, law, threads, steps, options)
-    one = [("brake", brake_state, ()), ("brake, YADE's own step (Ig2_*_ScGeom, NewtonIntegrator)", brake_state,
+    # the impacts' step: the whole step on arrays, its stability watch inside it as the runs have it
+    array_step = ("--array-step", "--probe", str(STABILITY_PERIOD))
+    one = [(ARRAY_STEP_ROW, brake_state, array_step),
+           ("elastic, array step", hertz_state, array_step),
+           ("brake", brake_state, ()), ("brake, YADE's own step (Ig2_*_ScGeom, NewtonIntegrator)", brake_state,
                                         ("--standard-step",)),
            ("elastic", hertz_state, ()), ("mindlin", hertz_state, ()),
            ("brake, verletDist 0.25 R_min", brake_state, ("--verlet", "0.25")),
@@ -211,10 +216,10 @@ def table_rows(configs, results):
     return pd.DataFrame(rows)
 
 
-def brake_ratio(table, cores) -> float:
-    """LAMMPS's Brake steps/s over YADE's on `cores` ranks or threads, in this run."""
+def brake_ratio(table, cores, law="brake") -> float:
+    """LAMMPS's Brake steps/s over YADE's (the row of `law`) on `cores` ranks or threads, in this run."""
     lammps = table[(table.engine == "LAMMPS") & (table["input"] == f"brake-{cores}")].steps_per_s.iloc[0]
-    yade = table[(table.engine == "YADE") & (table.law == "brake") & (table.threads == cores)].steps_per_s.iloc[0]
+    yade = table[(table.engine == "YADE") & (table.law == law) & (table.threads == cores)].steps_per_s.iloc[0]
     return float(lammps / yade)
 
 
@@ -241,7 +246,8 @@ def markdown(table, a, agree, rec, profiles):
                      f"{r.steps_per_cpu_s:.0f} | {r.granule_steps_per_s:.3g} | {r.ratio_to_lammps:.2f} | {cpu_ratio} | "
                      f"{visits} | " + " | ".join("" if pd.isna(r[s]) else f"{r[s]:.0%}" for s in shares) + " |")
     lines += ["", "Brake's law, LAMMPS against YADE on the same state and cores (LAMMPS / YADE, steps/s of wall time): "
-              + ", ".join(f"{n} core(s) {brake_ratio(table, n):.2f}" for n in (1, 2)) + "."]
+              + ", ".join(f"{n} core(s) {brake_ratio(table, n):.2f}" for n in (1, 2))
+              + f"; against the array step on one core {brake_ratio(table, 1, ARRAY_STEP_ROW):.2f}."]
     lines += ["", f"One record ({rec['contacts']} contacts): {rec['record_s'] * 1e3:.2f} ms = "
               f"{rec['record_s'] / rec['step_s']:.1f} steps; reading every contact's arrays and counting in numpy "
               f"instead: {rec['record_numpy_contacts_s'] * 1e3:.2f} ms = {rec['record_numpy_contacts_s'] / rec['step_s']:.1f} "

@@ -71,6 +71,17 @@ def test_the_energies_agree_after_3000_steps(results, case):
     assert relative(mine["pos"], theirs["pos"]) <= 1e-7
 
 
+@pytest.mark.parametrize("case", CASES)
+def test_a_record_reads_from_the_arrays_what_the_bodies_would_give(results, case):
+    """granuleData of the array step is ImpactProbe's of the published bodies, to the bit; the
+    walls published alone give the piston force the full publication gives."""
+    snapshots = results[case]["arrays"]["snapshots"]
+    for snap in snapshots:
+        assert snap["granules_from_step"] == snap["granules_from_bodies"]
+        assert snap["walls_alone_piston_force"] == snap["piston_force"]
+    assert any(snap["piston_force"] != 0 for snap in snapshots)  # the piston pushes granules
+
+
 def test_the_laws_dissipate_as_they_should(results):
     for step in ("yade", "arrays"):
         assert results["hertz"][step]["snapshots"][-1]["E_p_total"] == 0

@@ -67,6 +67,7 @@ void ArrayStep::adopt()
 			granules.push_back(b->id);
 		}
 	}
+	if (granules.size() != bodies.size() - size_t(first)) refuse("the granules' ids do not run from first to the last body without a gap");
 	double cx = 0, cy = 0; // the granules' centroid: which side of each wall they are on
 	for (const auto g : granules) {
 		cx += bodies[g]->state->pos[0] / granules.size();
@@ -126,21 +127,40 @@ void ArrayStep::adopt()
 	adopted = true;
 }
 
-void ArrayStep::publish()
+void ArrayStep::publish(bool bodies)
 {
 	if (!adopted) throw std::logic_error("ArrayStep.publish: adopt() the scene first");
-	auto& bodies = *scene->bodies;
 	scene->forces.reset(scene->iter, /*resetAll*/ false);
-	for (size_t i = 0; i < id.size(); ++i) {
-		State& s  = *bodies[id[i]]->state;
-		s.pos[0]  = x[i], s.pos[1] = y[i], s.vel[0] = vx[i], s.vel[1] = vy[i];
-		scene->forces.addForce(id[i], Vector3r(fx[i], fy[i], 0));
-	}
 	for (const Wall& w : walls) {
 		Vector3r f = Vector3r::Zero();
 		f[w.axis]  = w.force;
 		scene->forces.addForce(w.id, f);
 	}
+	if (bodies) {
+		auto& all = *scene->bodies;
+		for (size_t i = 0; i < id.size(); ++i) {
+			State& s = *all[id[i]]->state;
+			s.pos[0] = x[i], s.pos[1] = y[i], s.vel[0] = vx[i], s.vel[1] = vy[i];
+			scene->forces.addForce(id[i], Vector3r(fx[i], fy[i], 0));
+		}
+	}
+	scene->forces.sync(); // O.forces.f() reads the summed forces without syncing them
+}
+
+boost::python::object ArrayStep::granuleData(Body::id_t from) const
+{
+	if (!adopted) throw std::logic_error("ArrayStep.granuleData: adopt() the scene first");
+	if (from != first) throw std::invalid_argument("ArrayStep.granuleData: the array step holds the granules from id " + std::to_string(first));
+	const size_t        n_ = id.size();
+	std::vector<double> rows(8 * n_);
+	for (size_t i = 0; i < n_; ++i) {
+		const size_t   k         = size_t(id[i] - first); // the body-id order of ImpactProbe.granuleData
+		const double   values[8] = { x[i], y[i], vx[i], vy[i], fx[i], fy[i], mass[i], radius[i] };
+		for (size_t row = 0; row < 8; ++row)
+			rows[row * n_ + k] = values[row];
+	}
+	PyObject* bytes = PyBytes_FromStringAndSize(reinterpret_cast<const char*>(rows.data()), Py_ssize_t(rows.size() * sizeof(double)));
+	return boost::python::object(boost::python::handle<>(bytes));
 }
 
 /******************** the Verlet list *******/
@@ -338,29 +358,43 @@ Real ArrayStep::plasticEnergy() const
 	return E;
 }
 
+namespace {
+	// a numpy array of `values` (one copy from a bytes object): 13 lists of Python numbers cost
+	// 2.6 ms on the study's channel, a tenth of a record's time
+	template <typename T> boost::python::object numpyArray(const std::vector<T>& values, const char* dtype)
+	{
+		namespace py = boost::python;
+		const py::object bytes(py::handle<>(PyBytes_FromStringAndSize(reinterpret_cast<const char*>(values.data()), Py_ssize_t(values.size() * sizeof(T)))));
+		return py::import("numpy").attr("frombuffer")(bytes, dtype).attr("copy")();
+	}
+}
+
 boost::python::dict ArrayStep::contactArrays() const
 {
-	namespace py = boost::python;
-	const char* names[] = { "id1", "id2", "d", "F", "d_max", "F_max", "E_p", "F_y", "kn", "yielded", "nx", "ny", "nz" };
 	std::vector<const Contact*> touching; // in the order of (id1, id2), whatever the list's
 	for (const auto& c : contacts)
 		if (c.touching) touching.push_back(&c);
 	std::sort(touching.begin(), touching.end(), [this](const Contact* a, const Contact* b) {
 		return std::make_pair(id1(*a), id2(*a)) < std::make_pair(id1(*b), id2(*b));
 	});
-	std::vector<py::list> columns(13);
-	for (const Contact* contact : touching) {
-		const Contact& c = *contact;
-		const py::object values[] = { py::object(id1(c)), py::object(id2(c)),           py::object(c.d),     py::object(c.F),
-		                              py::object(c.history.d_max), py::object(c.history.F_max), py::object(c.history.E_p),
-		                              py::object(c.pair.F_y),     py::object(c.kn),            py::object(c.yielded),
-		                              py::object(c.nx),           py::object(c.ny),            py::object(0.0) };
-		for (size_t k = 0; k < 13; ++k)
-			columns[k].append(values[k]);
+	const size_t         n_ = touching.size();
+	std::vector<int64_t> ids1(n_), ids2(n_);
+	std::vector<uint8_t> yielded(n_);
+	const char*          names[] = { "d", "F", "d_max", "F_max", "E_p", "F_y", "kn", "nx", "ny", "nz" };
+	std::vector<std::vector<double>> columns(10, std::vector<double>(n_));
+	for (size_t k = 0; k < n_; ++k) {
+		const Contact& c = *touching[k];
+		ids1[k] = id1(c), ids2[k] = id2(c), yielded[k] = c.yielded;
+		const double values[] = { c.d, c.F, c.history.d_max, c.history.F_max, c.history.E_p, c.pair.F_y, c.kn, c.nx, c.ny, 0.0 };
+		for (size_t column = 0; column < 10; ++column)
+			columns[column][k] = values[column];
 	}
-	py::dict out;
-	for (size_t k = 0; k < 13; ++k)
-		out[names[k]] = columns[k];
+	boost::python::dict out;
+	out["id1"]     = numpyArray(ids1, "int64");
+	out["id2"]     = numpyArray(ids2, "int64");
+	out["yielded"] = numpyArray(yielded, "bool");
+	for (size_t column = 0; column < 10; ++column)
+		out[names[column]] = numpyArray(columns[column], "float64");
 	return out;
 }
 

@@ -21,7 +21,8 @@ class ArrayStep : public GlobalEngine {
 public:
 	void                action() override;
 	void                adopt();
-	void                publish();
+	void                publish(bool bodies);
+	boost::python::object granuleData(Body::id_t first) const;
 	Real                elasticEnergy() const;
 	boost::python::dict contactArrays() const;
 	void                markContacts();
@@ -51,11 +52,12 @@ public:
 		,
 		/*ctor*/,
 		.def("adopt",&ArrayStep::adopt,"Take the scene: granules (ids >= first, spheres of one BrakeMat), the walls (boxes below first), the real contacts with their BrakePhys histories; the material's constants. Raises ValueError naming what does not fit.")
-		.def("publish",&ArrayStep::publish,"Write positions, velocities and this step's forces back to the bodies (for granuleData, wall forces, saving).")
+		.def("publish",&ArrayStep::publish,(boost::python::arg("bodies")=true),"Write this step's forces on the walls to the force container and, with bodies, the granules' positions, velocities and forces to theirs (for saving, or any reader of the bodies; a record reads granuleData).")
+		.def("granuleData",&ArrayStep::granuleData,(boost::python::arg("first")=4),"The granules as :yref:`ImpactProbe.granuleData` gives them (8 rows of doubles in the order of body ids: x, y, vx, vy, fx, fy, mass, radius), from the arrays.")
 		.def("elasticEnergy",&ArrayStep::elasticEnergy,"Elastic energy of the contacts [J], as the law's.")
 		.def("plasticEnergy",&ArrayStep::plasticEnergy,"Sum of E_p over the contacts that exist now [J].")
 		.def("totalPlasticDissipation",&ArrayStep::totalPlasticDissipation,"plasticDissipation [J], as the law's.")
-		.def("contactArrays",&ArrayStep::contactArrays,"The contacts as the law's contactArrays (id1, id2, d, F, d_max, F_max, E_p, F_y, kn, yielded, nx, ny, nz), in the order of (id1, id2).")
+		.def("contactArrays",&ArrayStep::contactArrays,"The contacts as the law's contactArrays (id1, id2, d, F, d_max, F_max, E_p, F_y, kn, yielded, nx, ny, nz), in the order of (id1, id2), each a numpy array rather than a list.")
 		.def("markContacts",&ArrayStep::markContacts,"As ImpactProbe.markContacts.")
 		.def("contactCounts",&ArrayStep::contactCounts,(boost::python::arg("overlapFraction")),"As ImpactProbe.contactCounts.")
 		.def("checkStability",&ArrayStep::checkStability,"As ImpactProbe.checkStability.")

@@ -45,14 +45,15 @@ class Recorder:
     """Frames of the granules and the scalars of the scene. The probe (C++) sums W every step and
     counts the contacts at each record; the law's per-contact arrays are read only for the
     force-chain snapshots (every 10th record), which keeps a record near a step's cost. With the
-    array step, probe and law are the ArrayStep, which publishes its granules to the bodies first."""
+    array step, probe and law are the ArrayStep: the granules are read from its arrays, and the
+    walls' forces published to the force container first."""
 
     def __init__(self, probe, max_overlap_fraction, law=None):
         self.probe = probe
         self.max_overlap_fraction = max_overlap_fraction
         self.t0, self.iter0 = O.time, O.iter  # the moment of impact
         self.law = law or brake_law()
-        self.publish = getattr(probe, "publish", lambda: None)
+        self.publish_walls = (lambda: probe.publish(bodies=False)) if hasattr(probe, "publish") else (lambda: None)
         granules = scene.granule_arrays()
         self.mass, self.radius = granules.mass, granules.radius
         probe.markContacts()  # new contacts are those whose pair is not in contact now
@@ -76,8 +77,8 @@ class Recorder:
         (the velocity-Verlet velocity), and KE is that of v_n. Outside a step (before the first),
         the scene is at rest and is recorded as it is."""
         start = time.perf_counter()
-        self.publish()
-        pos, vel, force = scene.granule_arrays()[:3]
+        self.publish_walls()
+        pos, vel, force = scene.granule_arrays(self.probe)[:3]
         x_piston = scene.wall_faces()[0]
         if during_step:
             pos = pos - O.dt * vel
@@ -280,6 +281,8 @@ def run_impact(params: ImpactParams, stop: StopRules, steps_per_record: int):
         run_checked(max_steps)
     finally:  # the recorder's frames go with the run, not with the next run of the process
         del builtins._impact_check
+        if hasattr(stop.probe, "publish"):
+            stop.probe.publish()  # the bodies as the array step left them
     return critical_dt_at_impact, t0
 
 

@@ -66,10 +66,11 @@ class Granules(NamedTuple):
     radius: np.ndarray  # (n,) m
 
 
-def granule_arrays() -> Granules:
+def granule_arrays(reader=_READER) -> Granules:
     """The granules' state, read in one C++ pass into one buffer (ImpactProbe.granuleData) rather
-    than by a Python loop over bodies; each array its own writable, contiguous copy."""
-    rows = np.frombuffer(_READER.granuleData(FIRST_GRANULE)).reshape(8, -1)
+    than by a Python loop over bodies; each array its own writable, contiguous copy. reader: what
+    holds them, the bodies (through an ImpactProbe) or the array step (ArrayStep.granuleData)."""
+    rows = np.frombuffer(reader.granuleData(FIRST_GRANULE)).reshape(8, -1)
     return Granules(np.ascontiguousarray(rows[0:2].T), np.ascontiguousarray(rows[2:4].T),
                     np.ascontiguousarray(rows[4:6].T), rows[6].copy(), rows[7].copy())
 

@@ -19,7 +19,7 @@ from yade import wrapper
 from protocol.store import ROOT
 
 sys.path.insert(0, str(ROOT / "tests" / "yade_drivers"))  # YADE runs a script without its folder on the path
-from lean_step import small_packing  # noqa: E402
+from lean_step import shake, small_packing  # noqa: E402
 
 from contact_law import Material  # noqa: E402
 from yade_scripts import scene  # noqa: E402
@@ -47,12 +47,7 @@ def snapshot(law, probe):
 def impact(case, step):
     options = CASES[case]
     scene.build(small_packing(), Material.brass260(), elastic=options["elastic"])
-    velocities = np.random.default_rng(7).uniform(-3.0, 3.0, (len(O.bodies), 2))  # contacts made and broken
-    for body in O.bodies:
-        if body.id >= scene.FIRST_GRANULE:
-            body.state.vel = (*velocities[body.id], 0)
-    O.bodies[scene.LEFT].state.vel = (20.0, 0, 0)
-    O.dt = 2e-6
+    shake()
     if options["before"]:
         run_checked(options["before"])  # the scene's own step makes and loads contacts first
     if step == "arrays":
@@ -67,8 +62,15 @@ def impact(case, step):
     out = []
     for _ in range(CHUNKS):
         run_checked(STEPS)
+        record = {}
+        if step == "arrays":  # what a record reads: the walls published alone, the granules from the arrays
+            law.publish(bodies=False)
+            record = {"walls_alone_piston_force": O.forces.f(scene.LEFT)[0],
+                      "granules_from_step": np.frombuffer(law.granuleData(scene.FIRST_GRANULE)).tolist()}
         publish()
-        out.append(snapshot(law, probe))
+        out.append({**snapshot(law, probe), **record})
+        if record:
+            out[-1]["granules_from_bodies"] = np.frombuffer(wrapper.ImpactProbe().granuleData(scene.FIRST_GRANULE)).tolist()
     extra = {"rebuilds": law.rebuilds, "candidates": law.candidates} if step == "arrays" else {}
     return {"snapshots": out, **extra}
 

@@ -46,6 +46,17 @@ def small_packing(seed=3, n=120, width=0.25, length=0.75):
     return Packing(xy, radii, 0.0, length, width)
 
 
+def shake(piston_speed=20.0, dt=2e-6):
+    """Random in-plane velocities of up to 3 m/s for the granules (contacts made and broken), the
+    piston moving at piston_speed, the step dt."""
+    velocities = np.random.default_rng(7).uniform(-3.0, 3.0, (len(O.bodies), 2))
+    for body in O.bodies:
+        if body.id >= scene.FIRST_GRANULE:
+            body.state.vel = (*velocities[body.id], 0)
+    O.bodies[scene.LEFT].state.vel = (piston_speed, 0, 0)
+    O.dt = dt
+
+
 def impact(case, step):
     options = CASES[case]
     scene.build(small_packing(), Material.brass260(), elastic=options["elastic"], damping=options.get("damping", 0.0))

@@ -16,7 +16,7 @@ from yade import wrapper
 from protocol.store import ROOT
 
 sys.path.insert(0, str(ROOT / "tests" / "yade_drivers"))  # YADE runs a script without its folder on the path
-from lean_step import small_packing  # noqa: E402
+from lean_step import shake, small_packing  # noqa: E402
 
 from contact_law import Material  # noqa: E402
 from yade_scripts import scene  # noqa: E402
@@ -45,12 +45,7 @@ def impact(distance):
     prefetch_interactions(distance=distance)
     prefetch_interactions(distance=distance)  # twice: still one callback
     scene.newton().prefetchDistance = distance // 2  # the integrator's too (0: none)
-    velocities = np.random.default_rng(7).uniform(-3.0, 3.0, (len(O.bodies), 2))  # contacts made and broken
-    for body in O.bodies:
-        if body.id >= scene.FIRST_GRANULE:
-            body.state.vel = (*velocities[body.id], 0)
-    O.bodies[scene.LEFT].state.vel = (20.0, 0, 0)
-    O.dt = 2e-6
+    shake()
     run_checked(3000)
     g = scene.granule_arrays()
     law = brake_law()
