@@ -1,7 +1,7 @@
 """The impact's step on arrays (yade_scripts/ArrayStep.hpp) against the scenes' own step
 (tests/yade_drivers/array_step.py): short impacts on a small random channel that make, yield, unload
 and break contacts, from the same start. Only the order in which a granule's forces are summed
-differs, so the two agree to round-off at first; the collisions then amplify it, by about tenfold
+differs, so the two agree to round-off at first; the collisions then amplify it, tenfold or more
 every 500 steps here, so later snapshots are held to looser bounds. The contacts are the same pairs
 at every snapshot, and the histories handed over from the scene's own step carry on."""
 
