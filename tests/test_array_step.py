@@ -100,3 +100,4 @@ def test_what_the_array_step_does_not_do_is_refused_by_name(results):
     assert r["damping"].startswith("ArrayStep: the integrator has damping 0.3")
     assert r["no granule"].startswith("ArrayStep.adopt: the scene has no granule")
     assert r["other material"] == "ArrayStep.adopt: body 7 has another material than the granules"
+    assert r["energy tracking"].startswith("ArrayStep: O.trackEnergy is on")

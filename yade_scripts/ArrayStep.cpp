@@ -27,11 +27,12 @@ namespace {
 		return (uint64_t(uint32_t(a)) << 32) | uint32_t(b);
 	}
 	[[noreturn]] void refuse(const std::string& what) { throw std::invalid_argument("ArrayStep.adopt: " + what); }
-	double attr(const Serializable& s, const char* name)
+	// an attribute of a plugin's class (BrakeMat, BrakePhys), read by name: this library does not
+	// link the plugin's
+	template <typename T = double> T attr(const boost::python::dict& attributes, const Serializable& owner, const char* name)
 	{
-		const boost::python::dict d = s.pyDict();
-		if (!d.has_key(name)) refuse(s.getClassName() + " has no attribute " + name);
-		return boost::python::extract<double>(d[name]);
+		if (!attributes.has_key(name)) refuse(owner.getClassName() + " has no attribute " + name);
+		return boost::python::extract<T>(attributes[name]);
 	}
 }
 
@@ -50,29 +51,61 @@ void ArrayStep::adopt()
 	if (Body::id_t(bodies.size()) <= first) refuse("the scene has no granule (no body with id >= first = " + std::to_string(first) + ")");
 	const shared_ptr<Material> material = bodies[first] ? bodies[first]->material : nullptr;
 	if (!material || material->getClassName() != "BrakeMat") refuse("granule " + std::to_string(first) + " has no BrakeMat");
-	young   = static_cast<const ElastMat*>(material.get())->young;
-	poisson = static_cast<const ElastMat*>(material.get())->poisson;
-	sigma_y = attr(*material, "sigma_y");
-	n       = attr(*material, "n");
-	p0      = attr(*material, "p0");
-	scales  = brake_law::scales_of(brake_law::effective_modulus(young, poisson, young, poisson), sigma_y, n, p0);
+	adoptMaterial(*material);
+	for (const auto& b : bodies)
+		if (b && b->material != material) refuse("body " + std::to_string(b->id) + " has another material than the granules");
+	adoptGranules();
+	adoptWalls();
+	std::unordered_map<uint64_t, Contact> known = adoptContacts();
+	scene->interactions->clear(); // the contacts are the array step's from now on
+	makeVerletList(known);
+	adopted = true;
+}
 
-	walls.clear();
+void ArrayStep::adoptMaterial(const Material& material)
+{
+	const boost::python::dict attributes = material.pyDict();
+	young                                = static_cast<const ElastMat&>(material).young;
+	poisson                              = static_cast<const ElastMat&>(material).poisson;
+	sigma_y                              = attr(attributes, material, "sigma_y");
+	n                                    = attr(attributes, material, "n");
+	p0                                   = attr(attributes, material, "p0");
+	scales = brake_law::scales_of(brake_law::effective_modulus(young, poisson, young, poisson), sigma_y, n, p0);
+}
+
+void ArrayStep::adoptGranules()
+{
+	auto&                   bodies = *scene->bodies;
 	std::vector<Body::id_t> granules;
-	for (const auto& b : bodies) {
-		if (!b) continue;
-		if (b->material != material) refuse("body " + std::to_string(b->id) + " has another material than the granules");
-		if (b->id >= first) {
-			if (!dynamic_cast<const Sphere*>(b->shape.get())) refuse("body " + std::to_string(b->id) + " (>= first) is not a sphere");
-			granules.push_back(b->id);
-		}
+	double                  r_max = 0;
+	for (Body::id_t g = first; g < Body::id_t(bodies.size()); ++g) {
+		const auto sphere = bodies[g] ? dynamic_cast<const Sphere*>(bodies[g]->shape.get()) : nullptr;
+		if (!sphere) refuse("body " + std::to_string(g) + " (>= first) is not a sphere: the granules' ids must run from first to the last body");
+		granules.push_back(g);
+		r_max = std::max(r_max, double(sphere->radius));
 	}
-	if (granules.size() != bodies.size() - size_t(first)) refuse("the granules' ids do not run from first to the last body without a gap");
-	double cx = 0, cy = 0; // the granules' centroid: which side of each wall they are on
-	for (const auto g : granules) {
-		cx += bodies[g]->state->pos[0] / granules.size();
-		cy += bodies[g]->state->pos[1] / granules.size();
+	// in the order of a grid of cells two largest radii wide, along x then y: neighbours near in memory
+	const auto cellOf = [&](Body::id_t g) {
+		const Vector3r& p = bodies[g]->state->pos;
+		return std::make_pair(long(std::floor(p[0] / (2 * r_max))), long(std::floor(p[1] / (2 * r_max))));
+	};
+	std::stable_sort(granules.begin(), granules.end(), [&](Body::id_t a, Body::id_t b) { return cellOf(a) < cellOf(b); });
+	id = granules;
+	for (auto* v : { &x, &y, &vx, &vy, &fx, &fy, &mass, &radius, &x0, &y0 })
+		v->assign(id.size(), 0);
+	for (size_t i = 0; i < id.size(); ++i) {
+		const State& s = *bodies[id[i]]->state;
+		x[i] = s.pos[0], y[i] = s.pos[1], vx[i] = s.vel[0], vy[i] = s.vel[1], mass[i] = s.mass;
+		radius[i] = static_cast<const Sphere*>(bodies[id[i]]->shape.get())->radius;
 	}
+}
+
+void ArrayStep::adoptWalls()
+{
+	auto&        bodies = *scene->bodies;
+	const double cx     = std::accumulate(x.begin(), x.end(), 0.0) / x.size(); // which side of each wall the granules are on
+	const double cy     = std::accumulate(y.begin(), y.end(), 0.0) / y.size();
+	walls.clear();
 	for (Body::id_t w = 0; w < first; ++w) {
 		const auto box = bodies[w] ? dynamic_cast<const Box*>(bodies[w]->shape.get()) : nullptr;
 		if (!box) refuse("body " + std::to_string(w) + " (< first) is not a box wall");
@@ -88,43 +121,26 @@ void ArrayStep::adopt()
 		wall.vel    = s.vel[axis];
 		walls.push_back(wall);
 	}
+}
 
-	// granules in the order of a grid of cells two largest radii wide, along x then y
-	double r_max = 0;
-	for (const auto g : granules)
-		r_max = std::max(r_max, double(static_cast<const Sphere*>(bodies[g]->shape.get())->radius));
-	const auto cellOf = [&](Body::id_t g) {
-		const Vector3r& p = bodies[g]->state->pos;
-		return std::make_pair(long(std::floor(p[0] / (2 * r_max))), long(std::floor(p[1] / (2 * r_max))));
-	};
-	std::stable_sort(granules.begin(), granules.end(), [&](Body::id_t a, Body::id_t b) { return cellOf(a) < cellOf(b); });
-	const size_t count = granules.size();
-	id = granules;
-	for (auto* v : { &x, &y, &vx, &vy, &fx, &fy, &mass, &radius, &x0, &y0 })
-		v->assign(count, 0);
-	for (size_t i = 0; i < count; ++i) {
-		const State& s = *bodies[id[i]]->state;
-		x[i] = s.pos[0], y[i] = s.pos[1], vx[i] = s.vel[0], vy[i] = s.vel[1], mass[i] = s.mass;
-		radius[i] = static_cast<const Sphere*>(bodies[id[i]]->shape.get())->radius;
-	}
-
-	// the real contacts and their histories: they are the array step's from now on
-	std::unordered_map<uint64_t, Contact> known;
+std::unordered_map<uint64_t, ArrayStep::Contact> ArrayStep::adoptContacts() const
+{
+	std::unordered_map<uint64_t, Contact> known; // the real contacts with their histories
 	for (const auto& I : *scene->interactions) {
 		if (!I->isReal() || !I->phys) continue;
-		if (I->phys->getClassName() != "BrakePhys") refuse("contact " + std::to_string(I->getId1()) + "-" + std::to_string(I->getId2()) + " is not a BrakePhys");
-		const Serializable& p = *I->phys;
-		Contact             c;
-		c.history  = { attr(p, "d_max"), attr(p, "F_max"), attr(p, "d_R"), attr(p, "Rbar"), attr(p, "W_L"), attr(p, "E_p") };
-		c.yielded  = boost::python::extract<bool>(p.pyDict()["yielded"]);
-		c.d = attr(p, "d"), c.F = attr(p, "F"), c.kn = attr(p, "kn");
+		const Serializable& phys = *I->phys;
+		if (phys.getClassName() != "BrakePhys") refuse("contact " + std::to_string(I->getId1()) + "-" + std::to_string(I->getId2()) + " is not a BrakePhys");
+		const boost::python::dict a = phys.pyDict();
+		Contact                   c;
+		c.history  = { attr(a, phys, "d_max"), attr(a, phys, "F_max"), attr(a, phys, "d_R"),
+                       attr(a, phys, "Rbar"),  attr(a, phys, "W_L"),   attr(a, phys, "E_p") };
+		c.yielded  = attr<bool>(a, phys, "yielded");
+		c.d = attr(a, phys, "d"), c.F = attr(a, phys, "F"), c.kn = attr(a, phys, "kn");
 		if (const auto geom = dynamic_cast<const ScGeom*>(I->geom.get())) c.nx = geom->normal[0], c.ny = geom->normal[1];
 		c.touching = true;
 		known.emplace(pairKey(I->getId1(), I->getId2()), c);
 	}
-	scene->interactions->clear();
-	makeVerletList(known);
-	adopted = true;
+	return known;
 }
 
 void ArrayStep::publish(bool bodies)
@@ -171,6 +187,7 @@ void ArrayStep::makeVerletList(std::unordered_map<uint64_t, Contact>& known)
 	const double r_min = *std::min_element(radius.begin(), radius.end());
 	const double r_max = *std::max_element(radius.begin(), radius.end());
 	const double reach = skin * r_min; // the skin, in metres
+	skinLength         = reach;
 	const double cell  = 2 * r_max + reach;
 	const double xmin = *std::min_element(x.begin(), x.end()), ymin = *std::min_element(y.begin(), y.end());
 	const long   nx_c = long((*std::max_element(x.begin(), x.end()) - xmin) / cell) + 1;
@@ -233,7 +250,7 @@ void ArrayStep::makeVerletList(std::unordered_map<uint64_t, Contact>& known)
 
 bool ArrayStep::verletListStale() const
 {
-	const double half = 0.5 * skin * *std::min_element(radius.begin(), radius.end());
+	const double half = 0.5 * skinLength;
 	for (const auto& w : walls)
 		if (std::abs(w.centre - w.centre0) > half) return true;
 	double moved = 0; // squared

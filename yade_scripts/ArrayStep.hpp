@@ -92,10 +92,15 @@ private:
 	};
 	std::vector<Contact>         contacts;
 	std::unordered_set<uint64_t> marked;
-	bool                         adopted = false;
+	bool                         adopted    = false;
+	double                       skinLength = 0; // the skin of the last Verlet list [m]
 	brake_law::Scales            scales;
 
-	brake_law::Pair pairFor(double R1, double R2) const;
+	void                                  adoptMaterial(const Material& material);
+	void                                  adoptGranules();
+	void                                  adoptWalls();
+	std::unordered_map<uint64_t, Contact> adoptContacts() const;
+	brake_law::Pair                       pairFor(double R1, double R2) const;
 	void            makeVerletList(std::unordered_map<uint64_t, Contact>& known);
 	bool            verletListStale() const;
 	void            touch(Contact& c, double d, double nx, double ny);

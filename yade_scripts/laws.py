@@ -83,7 +83,7 @@ def use_array_step(first, stability_period=0, omega=None):
     """Replace the scene's step by ArrayStep (yade_scripts/ArrayStep.hpp): the same law, walls and
     leapfrog on flat arrays, the scene's contacts and their histories adopted. The law's elastic
     switch and accumulated dissipation carry over. Refused (ValueError) for what it does not do:
-    damping, gravity, a time stepper. Returns the ArrayStep, which answers what the recorders ask
+    damping, gravity, a time stepper, O.energy. Returns the ArrayStep, which answers what the recorders ask
     of the law and of ImpactProbe. first: the first granule's id."""
     omega = omega or wrapper.Omega()
     law = brake_law(omega)
@@ -93,6 +93,9 @@ def use_array_step(first, stability_period=0, omega=None):
                              f"{tuple(engine.gravity)}; the array step has neither")
         if isinstance(engine, wrapper.GlobalStiffnessTimeStepper):
             raise ValueError("ArrayStep: the scene has a GlobalStiffnessTimeStepper; the array step keeps dt fixed")
+    if omega.trackEnergy:
+        raise ValueError("ArrayStep: O.trackEnergy is on; the array step keeps its own energies (elasticEnergy, "
+                         "totalPlasticDissipation, work), not O.energy")
     step = wrapper.ArrayStep(first=first, elastic=law.elastic, plasticDissipation=law.totalPlasticDissipation(),
                              stabilityPeriod=stability_period, label="arrayStep")
     step.adopt()

@@ -79,7 +79,8 @@ def refusals():
     """What use_array_step and ArrayStep.adopt say of scenes the array step does not do."""
     out = {}
     for name, spoil in (("damping", lambda: setattr(scene.newton(), "damping", 0.3)),
-                        ("no granule", None), ("other material", lambda: setattr(O.bodies[7], "material", wrapper.FrictMat()))):
+                        ("no granule", None), ("other material", lambda: setattr(O.bodies[7], "material", wrapper.FrictMat())),
+                        ("energy tracking", lambda: setattr(O, "trackEnergy", True))):
         scene.build(small_packing(), Material.brass260(), elastic=False)
         if spoil:
             spoil()
@@ -88,6 +89,7 @@ def refusals():
             out[name] = None
         except ValueError as error:
             out[name] = str(error)
+        O.trackEnergy = False
     return out
 
 
