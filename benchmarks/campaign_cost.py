@@ -60,7 +60,7 @@ def main(argv=None):
     # elastic states first: a Brake state starts from its elastic one
     ordered = sorted(campaign.states.values(), key=lambda r: r.jam.law != "hertz")
     own = list(campaign.runs)
-    study = [dataclasses.replace(r, impact=dataclasses.replace(r.impact, **STUDY)) for r in own]
+    at_study = [dataclasses.replace(r, impact=dataclasses.replace(r.impact, **STUDY)) for r in own]
     base = WORK / "build" / "campaign_cost" / campaign.name
     timing = base / "timing.json"
     if a.compare_only:
@@ -72,12 +72,12 @@ def main(argv=None):
         t_jam = execute(ordered, WORK / "build", states, a.jobs, jam_only=True)
         shutil.rmtree(base, ignore_errors=True)
         walls = {}
-        for name, runs in (("campaign", own), ("study", study)):
+        for name, runs in (("campaign", own), ("study", at_study)):
             print(f"campaign_cost: {len(runs)} runs at the {name}'s setting ...", flush=True)
             walls[name] = execute(runs, base / name, states, a.jobs)
         atomic_write_text(timing, json.dumps({"jam_s": t_jam, "walls": walls}))
     rows = []
-    for mine, ref in zip(own, study):
+    for mine, ref in zip(own, at_study):
         m, r = RunDirectory(base / "campaign" / mine.key), RunDirectory(base / "study" / ref.key)
         row = {"law": mine.jam.law, "P0": mine.jam.P0, "u_p": mine.impact.u_p, "status": m.summary["status"],
                "study_status": r.summary["status"], "wall_s": m.summary["wall_time_s"],
