@@ -47,6 +47,26 @@ def execute(runs: list[Run], runs_dir, states_dir, jobs: int, jam_only=False) ->
     return time.perf_counter() - t0
 
 
+def markdown(name, table, first, t_jam, walls, n_states, jobs) -> str:
+    """The report: the wall times at both settings, the speed-up, the largest errors and a row per
+    run of `table` (campaign_cost.csv's rows); first: the campaign's first ImpactParams."""
+    errs = [c for c in table.columns if c.startswith("err_")]
+    lines = [f"# Campaign `{name}` at its setting against the study's, {len(table)} runs, {jobs} jobs", "",
+             f"Jammed states ({n_states}), built once for both: {t_jam:.0f} s.", "",
+             "| setting | dt (s) | record interval (s) | wall time (s) |", "|---|---|---|---|",
+             f"| campaign | {'auto ' + format(first.dt_safety, 'g') if first.dt_safety else format(first.dt, 'g')} | "
+             f"{first.record_interval:g} | {walls['campaign']:.0f} |",
+             f"| study | {study.DT:g} | {study.RECORD_INTERVAL:g} | {walls['study']:.0f} |", "",
+             f"Speed-up of the runs: **{walls['study'] / walls['campaign']:.1f}x**. Largest errors against the "
+             "study's setting over the grid: " + ", ".join(f"{c[4:]} {table[c].max():.2%}" for c in errs) + ".", "",
+             "| law | P0 (kPa) | u_p (m/s) | status | wall (s) | study wall (s) | " + " | ".join(c[4:] for c in errs) + " |",
+             "|---" * (6 + len(errs)) + "|"]
+    for r in table.itertuples():
+        lines.append(f"| {r.law} | {r.P0 / 1e3:g} | {r.u_p:g} | {r.status} | {r.wall_s:.1f} | {r.study_wall_s:.1f} | "
+                     + " | ".join("" if pd.isna(getattr(r, c)) else f"{getattr(r, c):.2%}" for c in errs) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python3 -m benchmarks.campaign_cost", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -94,22 +114,7 @@ def main(argv=None):
     out = WORK / "results" / campaign.name
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "campaign_cost.csv", table.to_csv(index=False))
-    first = own[0].impact
-    errs = [c for c in table.columns if c.startswith("err_")]
-    lines = [f"# Campaign `{campaign.name}` at its setting against the study's, {len(own)} runs, {a.jobs} jobs", "",
-             f"Jammed states ({len(ordered)}), built once for both: {t_jam:.0f} s.", "",
-             "| setting | dt (s) | record interval (s) | wall time (s) |", "|---|---|---|---|",
-             f"| campaign | {'auto ' + format(first.dt_safety, 'g') if first.dt_safety else format(first.dt, 'g')} | "
-             f"{first.record_interval:g} | {walls['campaign']:.0f} |",
-             f"| study | {study.DT:g} | {study.RECORD_INTERVAL:g} | {walls['study']:.0f} |", "",
-             f"Speed-up of the runs: **{walls['study'] / walls['campaign']:.1f}x**. Largest errors against the "
-             "study's setting over the grid: " + ", ".join(f"{c[4:]} {table[c].max():.2%}" for c in errs) + ".", "",
-             "| law | P0 (kPa) | u_p (m/s) | status | wall (s) | study wall (s) | " + " | ".join(c[4:] for c in errs) + " |",
-             "|---" * (6 + len(errs)) + "|"]
-    for r in table.itertuples():
-        lines.append(f"| {r.law} | {r.P0 / 1e3:g} | {r.u_p:g} | {r.status} | {r.wall_s:.1f} | {r.study_wall_s:.1f} | "
-                     + " | ".join("" if pd.isna(getattr(r, c)) else f"{getattr(r, c):.2%}" for c in errs) + " |")
-    text = "\n".join(lines) + "\n"
+    text = markdown(campaign.name, table, own[0].impact, t_jam, walls, len(ordered), a.jobs)
     atomic_write_text(out / "campaign_cost.md", text)
     print(text)
 

@@ -81,3 +81,24 @@ def test_runs_at_the_campaigns_settings_are_picked_at_every_pressure():
         columns=["P0", "u_p", "dt", "record_interval", "variant"]).assign(dt_safety=0.0)
     picked = at_settings(errors, {4.0: (1e-5, 3e-5), 70.0: (3e-6, 3e-5)})
     assert list(picked.index) == [0, 1, 4]  # 0.8 m/s takes the band of 4 m/s; 70 m/s wants 3e-6 s
+
+
+def test_the_campaign_cost_table_names_both_settings_and_the_largest_errors():
+    """benchmarks/campaign_cost.py's report, from a table of two runs (its table once failed on
+    the study's setting, whose constants a local name had hidden)."""
+    from benchmarks.campaign_cost import markdown
+    from protocol import study
+    from protocol.params import ImpactParams
+    table = pd.DataFrame([
+        dict(law="brake", P0=102e3, u_p=10.0, status="ok", study_status="ok", wall_s=0.5, study_wall_s=3.0,
+             err_v_s=0.0012, err_dEp_over_W=0.0025, err_p_dyn=0.004, err_balance=1e-4),
+        dict(law="hertz", P0=50e3, u_p=0.8, status="ok", study_status="ok", wall_s=0.4, study_wall_s=2.5,
+             err_v_s=0.0023, err_dEp_over_W=np.nan, err_p_dyn=0.0277, err_balance=3e-4)])
+    text = markdown("default", table, ImpactParams(u_p=10.0, dt=2e-6, record_interval=3e-5), 57.0,
+                    {"campaign": 33.0, "study": 228.0}, 18, 2)
+    assert f"| study | {study.DT:g} | {study.RECORD_INTERVAL:g} | 228 |" in text
+    assert "| campaign | 2e-06 | 3e-05 | 33 |" in text
+    assert "**6.9x**" in text  # 228 / 33
+    assert "v_s 0.23%, dEp_over_W 0.25%, p_dyn 2.77%, balance 0.03%" in text
+    assert "| hertz | 50 | 0.8 | ok | 0.4 | 2.5 | 0.23% |  | 2.77% | 0.03% |" in text  # no E_p for Hertz
+    assert "Jammed states (18), built once for both: 57 s." in text
