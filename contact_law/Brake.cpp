@@ -97,29 +97,18 @@ bool Law2_ScGeom_BrakePhys_Brake::go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& i
 	const Real    d    = geom->penetrationDepth;
 	if (d <= 0) return false; // separation ends the contact and its history
 
-	const brake_law::Pair pair = phys->pair();
-	Real                  F;
-	if (elastic) {
-		F             = pair.hertz(d);
-		phys->kn      = 1.5 * phys->kno * math::sqrt(d); // 2 E* sqrt(R* d)
-		phys->yielded = d > phys->d_y;
-	} else {
-		brake_law::History        history = phys->history();
-		const brake_law::Response step    = brake_law::respond(pair, d, history);
-		phys->setHistory(history);
-		F = step.F;
-		// set on the virgin curve only: the elastic switch may have cleared it since
-		if (step.virgin && brake_law::yielded(pair, history)) phys->yielded = true;
-		if (step.dE_p > 0) {
-			plasticDissipation += step.dE_p;
-			if (scene->trackEnergy) scene->energy->add(step.dE_p, "plastDissip", plastDissipIx, /*reset*/ false);
-		}
-		// unloading a yielded contact is stiffer than its plastic loading: bound the step with Hertz at d_max
-		phys->kn = 1.5 * phys->kno * math::sqrt(math::max(d, phys->d_max));
+	brake_law::History          history = phys->history();
+	const brake_law::ContactStep step    = brake_law::contact_step(phys->pair(), d, history, elastic, phys->yielded);
+	if (!elastic) phys->setHistory(history);
+	if (step.dE_p > 0) {
+		plasticDissipation += step.dE_p;
+		if (scene->trackEnergy) scene->energy->add(step.dE_p, "plastDissip", plastDissipIx, /*reset*/ false);
 	}
+	phys->kn          = step.kn;
+	phys->yielded     = step.yielded;
 	phys->d           = d;
-	phys->F           = F;
-	phys->normalForce = F * geom->normal;
+	phys->F           = step.F;
+	phys->normalForce = step.F * geom->normal;
 	scene->forces.addForce(contact->getId1(), -phys->normalForce);
 	scene->forces.addForce(contact->getId2(), phys->normalForce);
 	return true;

@@ -205,4 +205,22 @@ inline Response respond(const Pair& p, double d, History& h)
 	return { p.unloading(d, h.d_R, h.R_bar), 0.0, false };
 }
 
+//! One step of a contact in an engine: the force, the stiffness that bounds the stable time step,
+//! the plastic energy dissipated and whether the contact has yielded.
+struct ContactStep {
+	double F, kn, dE_p;
+	bool   yielded;
+};
+
+//! A contact at overlap d > 0 under Brake's law, or under Hertz's (elastic: the history is neither
+//! used nor advanced, and yielded means d > d_y now). kn is Hertz's stiffness 2 E* sqrt(R* d) at
+//! max(d, d_max): unloading a yielded contact is stiffer than its plastic loading. yielded_before:
+//! the contact's flag so far, which Brake's law only ever sets, on the virgin curve.
+inline ContactStep contact_step(const Pair& p, double d, History& h, bool elastic, bool yielded_before)
+{
+	if (elastic) return { p.hertz(d), 1.5 * p.kno * std::sqrt(d), 0.0, d > p.d_y };
+	const Response r = respond(p, d, h);
+	return { r.F, 1.5 * p.kno * std::sqrt(std::max(d, h.d_max)), r.dE_p, yielded_before || (r.virgin && yielded(p, h)) };
+}
+
 } // namespace brake_law

@@ -263,19 +263,10 @@ bool ArrayStep::verletListStale() const
 
 void ArrayStep::touch(Contact& c, double d, double nx_, double ny_)
 {
-	double F;
-	if (elastic) {
-		F         = c.pair.hertz(d);
-		c.kn      = 1.5 * c.pair.kno * std::sqrt(d);
-		c.yielded = d > c.pair.d_y;
-	} else {
-		const brake_law::Response step = brake_law::respond(c.pair, d, c.history);
-		F                              = step.F;
-		if (step.virgin && brake_law::yielded(c.pair, c.history)) c.yielded = true;
-		if (step.dE_p > 0) plasticDissipation += step.dE_p;
-		c.kn = 1.5 * c.pair.kno * std::sqrt(std::max(d, c.history.d_max));
-	}
-	c.touching = true, c.d = d, c.F = F, c.nx = nx_, c.ny = ny_;
+	const brake_law::ContactStep step = brake_law::contact_step(c.pair, d, c.history, elastic, c.yielded);
+	if (step.dE_p > 0) plasticDissipation += step.dE_p;
+	c.kn = step.kn, c.yielded = step.yielded;
+	c.touching = true, c.d = d, c.F = step.F, c.nx = nx_, c.ny = ny_;
 }
 
 // separation ends the contact and its history, as the law's interaction is removed
