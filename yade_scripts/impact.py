@@ -41,6 +41,12 @@ STABILITY_PERIOD = 10
 BALANCE_AFTER_STEPS = 20
 
 
+def on_arrays(probe) -> bool:
+    """Whether the run steps on ArrayStep, which is its own probe and law, and holds the granules
+    until it publishes them to the bodies."""
+    return isinstance(probe, wrapper.ArrayStep)
+
+
 class Recorder:
     """Frames of the granules and the scalars of the scene. The probe (C++) sums W every step and
     counts the contacts at each record; the law's per-contact arrays are read only for the
@@ -53,7 +59,7 @@ class Recorder:
         self.max_overlap_fraction = max_overlap_fraction
         self.t0, self.iter0 = O.time, O.iter  # the moment of impact
         self.law = law or brake_law()
-        self.publish_walls = (lambda: probe.publish(bodies=False)) if hasattr(probe, "publish") else (lambda: None)
+        self.publish_walls = (lambda: probe.publish(bodies=False)) if on_arrays(probe) else (lambda: None)
         granules = scene.granule_arrays()
         self.mass, self.radius = granules.mass, granules.radius
         probe.markContacts()  # new contacts are those whose pair is not in contact now
@@ -281,7 +287,7 @@ def run_impact(params: ImpactParams, stop: StopRules, steps_per_record: int):
         run_checked(max_steps)
     finally:  # the recorder's frames go with the run, not with the next run of the process
         del builtins._impact_check
-        if hasattr(stop.probe, "publish"):
+        if on_arrays(stop.probe):
             stop.probe.publish()  # the bodies as the array step left them
     return critical_dt_at_impact, t0
 
@@ -330,7 +336,7 @@ def run(state_dir, params: ImpactParams, out_dir, request: dict, log=print):
     brake_law().elastic = (law == "hertz")
     v_rest = check_state(state_dir, manifest, params)
     probe, steps_per_record = set_up_impact(params)
-    recorder = Recorder(probe, params.overlap_limit, law=probe if params.step == "arrays" else None)
+    recorder = Recorder(probe, params.overlap_limit, law=probe if on_arrays(probe) else None)
     stop = StopRules(params, recorder, scene.wall_faces()[1], recorded_material(manifest.get("material")), log)
     critical_dt_at_impact, t0 = run_impact(params, stop, steps_per_record)
     if stop.reason is None:  # the run ended without a judgement: it took every step it was given
