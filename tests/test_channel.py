@@ -146,6 +146,26 @@ def test_corrupt_or_stale_state_is_rebuilt(impacts, workdir, tmp_path):
     assert manifest["report"]["P0"] == pytest.approx(P0, rel=0.02)
 
 
+def test_the_path_through_jamming_is_kept_and_a_damaged_one_made_again(impacts, workdir, tmp_path):
+    """Both laws' states of one fill went through jamming once; a state jammed from the kept path is
+    the state jammed without it, and a damaged path is made again, to the same state."""
+    kept = list((workdir / "states" / "through").glob("*.npz"))
+    assert [p.name.split("~seed")[0] for p in kept] == ["P0=25kPa~law=hertz"]
+    shutil.copytree(workdir / "states" / "through", tmp_path / "states" / "through")
+    key = impacts["hertz"]["summary"]["key"].split("~u_p=")[0]
+    reference = np.load(workdir / "states" / key / "network.npz")
+
+    def jam_again(expected):
+        shutil.rmtree(tmp_path / "states" / key, ignore_errors=True)
+        proc = run(["--law", "hertz", "--P0", P0, "--jam_only"], tmp_path)
+        assert expected in proc.stdout
+        state = np.load(tmp_path / "states" / key / "network.npz")
+        assert np.array_equal(state["x"], reference["x"]) and np.array_equal(state["y"], reference["y"])
+    jam_again("the path through jamming from")
+    (tmp_path / "states" / "through" / kept[0].name).write_bytes(b"not an npz")
+    jam_again("cannot be read")
+
+
 def test_a_step_past_the_critical_one_is_stopped_and_gives_no_numbers(impacts, workdir):
     from postprocess.run.measures import analyse
     assert impacts["brake"]["summary"]["status"] == "ok"

@@ -186,6 +186,27 @@ def test_the_same_fill_jams_to_the_same_state_bit_for_bit(jammed):
     assert np.array_equal(again.xy, jammed[0].xy) and again.x_left == jammed[0].x_left
 
 
+def test_a_stored_path_through_jamming_gives_every_P0_the_state_of_a_whole_jam(jammed):
+    """The path through jamming is computed once for a fill and shared by its P0s: a jam from the
+    stored path is the whole jam, bit for bit, work counted included."""
+    store, computed = {}, []
+
+    def through(compute):
+        if "path" not in store:
+            computed.append(1)
+            store["path"] = compute()
+        jammed_path, residual, evals = store["path"]
+        return pk.Packing(jammed_path.xy.copy(), jammed_path.radii, jammed_path.x_left, jammed_path.x_right,
+                          jammed_path.y_top), residual, evals
+    for P0 in (212e3, 100e3):
+        alone, report = pk.jam(pk.random_fill(small_channel()), BRASS, P0, log=lambda _: None)
+        shared, shared_report = pk.jam(pk.random_fill(small_channel()), BRASS, P0, log=lambda _: None, through=through)
+        assert np.array_equal(shared.xy, alone.xy) and (shared.x_left, shared.y_top) == (alone.x_left, alone.y_top)
+        assert shared_report == report
+    assert computed == [1]
+    assert np.array_equal(shared.xy, jammed[0].xy)
+
+
 def test_segmented_jam_of_one_piece_is_the_hydrostatic_state_bit_for_bit(jammed):
     """A channel of fewer than 1.5 SEGMENT_GRANULES (the study's) is one piece: today's state."""
     again, report = pk.jam(pk.random_fill(small_channel()), BRASS, 100e3, log=lambda _: None, method="segmented")

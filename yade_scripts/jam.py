@@ -16,6 +16,7 @@ import json
 import math
 import os
 import time
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,7 @@ from yade_scripts import scene
 from yade_scripts.laws import brake_law, run_checked
 from protocol.params import JamParams
 from protocol.store import state_is_done
-from protocol.store import (STATE_SOURCES, atomic_path, atomic_write_json, file_sha256, material_record,
+from protocol.store import (STATE_SOURCES, THROUGH_SOURCES, atomic_path, atomic_write_json, file_sha256, material_record,
                             recorded_material, sources_hash, versions)
 
 O = wrapper.Omega()
@@ -90,15 +91,17 @@ def save_network(path, **extra):
         np.savez_compressed(tmp, **arrays)
 
 
-def build_state(params: JamParams, material: Material, log=print, elastic_dir: Path | None = None) -> dict:
+def build_state(params: JamParams, material: Material, log=print, elastic_dir: Path | None = None,
+                through=None) -> dict:
     """Fill, jam and relax in the current Omega; returns the report. material: the state's, which
     the numpy jam and the scene's BrakeMat take. elastic_dir: the cached elastic state of the same
-    packing and material, from which a Brake state starts (the switch only)."""
+    packing and material, from which a Brake state starts (the switch only). through: the store of
+    the fill's path through jamming (through_store)."""
     t0 = time.time()
     if elastic_dir is None:
         fill = pk.random_fill(params.channel)
         fill_xy = fill.xy.copy()  # the random fill, before jamming (figure 1)
-        packed, numpy_report = pk.jam(fill, material, params.P0, log=log, method=params.method)
+        packed, numpy_report = pk.jam(fill, material, params.P0, log=log, method=params.method, through=through)
         t_min = time.time() - t0
         scene.build(packed, material, elastic=True)
         steps, ke, stopped = relax(params.ke_max, params.damping, log)
@@ -171,7 +174,8 @@ def build_and_save(params: JamParams, directory: Path, log, elastic_dir: Path | 
     """Build the state in Omega and save it; the manifest, written last, marks it complete."""
     (directory / "manifest.json").unlink(missing_ok=True)
     material = material_record(params.material)  # read once: the state is made of what it records
-    report = build_state(params, recorded_material(material), log, elastic_dir)
+    through = through_store(params, material, directory.parent / THROUGH_DIR, log)
+    report = build_state(params, recorded_material(material), log, elastic_dir, through)
     fill_xy = np.asarray(report.pop("fill_xy"))
     save_network(directory / "network.npz", fill_x=fill_xy[:, 0], fill_y=fill_xy[:, 1])
     save_scene(directory / "state.yade.gz")
@@ -179,6 +183,53 @@ def build_and_save(params: JamParams, directory: Path, log, elastic_dir: Path | 
         "params": params.as_dict(), "material": material, "code": sources_hash(STATE_SOURCES),
         "sha256": file_sha256(directory / "state.yade.gz"), "report": report, "versions": versions()})
     return directory
+
+
+#: Where, beside the states, the fills' paths through jamming are kept (a file each).
+THROUGH_DIR = "through"
+
+
+def through_store(params: JamParams, material: dict, directory: Path, log):
+    """The store of params' fill's path through jamming (packing.jam_through) for packing.jam: every
+    P0 of one fill shares it, and it is most of a jam's cost (docs/jamming.md), so a campaign goes
+    through jamming once per fill. A stored path is used only when it records the same fill and
+    through-pressure (its key), the material as its file is now and the code that makes it; it is
+    made again otherwise. One builder at a time, as for the states."""
+    key = dataclasses.replace(params, P0=pk.through_pressure(params.P0), law="hertz").key
+    path = Path(directory) / f"{key}.npz"
+    record = json.dumps({"key": key, "material": material, "code": sources_hash(THROUGH_SOURCES)}, sort_keys=True)
+
+    def through(compute):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path.with_name(path.name + ".lock"), "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            stored = read_through(path, record, log)
+            if stored is not None:
+                log(f"jam: the path through jamming from {path}")
+                return stored
+            jammed, residual, evals = compute()
+            with atomic_path(path) as tmp:
+                np.savez(tmp, xy=jammed.xy, radii=jammed.radii, residual=residual, evaluations=evals, record=record,
+                         walls=np.array([jammed.x_left, jammed.x_right, jammed.y_top]))
+            return jammed, residual, evals
+    return through
+
+
+def read_through(path: Path, record: str, log):
+    """(Packing, residual force, evaluations) of a stored path through jamming, or None when there is
+    none, it records another fill, material or code, or it cannot be read (it is made again)."""
+    if not path.exists():
+        return None
+    try:
+        with np.load(path) as f:
+            if str(f["record"]) != record:
+                log(f"jam: {path} records another fill, material or code: making it again")
+                return None
+            x_left, x_right, y_top = (float(v) for v in f["walls"])
+            return pk.Packing(f["xy"], f["radii"], x_left, x_right, y_top), float(f["residual"]), int(f["evaluations"])
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as error:  # truncated or not an npz: a cache, made again
+        log(f"jam: {path} cannot be read ({error}): making it again")
+        return None
 
 
 def load_state(directory: Path) -> dict:

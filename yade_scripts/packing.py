@@ -229,15 +229,18 @@ FORCE_TOLERANCE = 1e-7
 
 
 def jam(packing: Packing, material: Material, P0: float, rel_tol: float = 0.005, log=print,
-        method: str = "hydrostatic"):
-    """Jam packing to P0 (Pa) by method (JAM_METHODS); returns the jammed Packing and a report."""
+        method: str = "hydrostatic", through=None):
+    """Jam packing to P0 (Pa) by method (JAM_METHODS); returns the jammed Packing and a report.
+    through: for the hydrostatic method, a store of the path through jamming, which every P0 of one
+    fill shares: through(compute) returns what compute() returns, from the store when it holds it
+    (yade_scripts/jam.py keeps it beside the states)."""
     if not P0 > 0:
         raise ValueError(f"P0 must be > 0 Pa, got {P0}")
     if method not in JAM_METHODS:
         raise ValueError(f"unknown jamming method {method!r}: choose one of {', '.join(JAM_METHODS)}")
     energy = HertzEnergy(packing.radii, material)
     force_tol = FORCE_TOLERANCE * P0 * packing.depth**2
-    jammer = {"hydrostatic": jam_hydrostatic, "isotropic": jam_isotropic,
+    jammer = {"hydrostatic": functools.partial(jam_hydrostatic, through=through), "isotropic": jam_isotropic,
               "segmented": functools.partial(jam_segmented, material=material)}[method]
     base, work = jammer(packing, energy, P0, force_tol, rel_tol, log)
     energy.update_pairs(base.xy, 0.2 * base.radii.min())
@@ -248,16 +251,31 @@ def jam(packing: Packing, material: Material, P0: float, rel_tol: float = 0.005,
                   **work, "length": base.length, "width": base.y_top}
 
 
-def jam_hydrostatic(packing, energy, P0, force_tol, rel_tol, log):
-    """The fill relaxed at fixed walls (its overlaps from the squeeze removed), then the enthalpy
-    minimised at JAM_THROUGH_P (or P0 if lower), then at P0. Returns the packing and the work done."""
-    P_through = min(P0, JAM_THROUGH_P)
-    # the fill and the path through jamming at the tolerance of P_through: the same for every P0 above
-    evals = minimise_compiled(packing, energy, force_tol * P_through / P0)[1]
+def through_pressure(P0: float) -> float:
+    """The pressure at which a fill goes through jamming on its way to P0 (Pa)."""
+    return min(P0, JAM_THROUGH_P)
+
+
+def jam_through(packing: Packing, energy: HertzEnergy, P_through: float):
+    """The path through jamming, the same for every P0 at or above P_through: the fill relaxed at
+    fixed walls (its overlaps from the squeeze removed), then the enthalpy minimised at P_through,
+    both to the force tolerance of P_through. Returns (jammed Packing, residual force, evaluations)."""
+    force_tol = FORCE_TOLERANCE * P_through * packing.depth**2
+    evals = minimise_compiled(packing, energy, force_tol)[1]
     jammed = Packing(packing.xy.copy(), packing.radii, packing.x_left, packing.x_right, packing.y_top)
-    minimisations = 1
-    for P in sorted({P_through, P0}):
-        residual, more = minimise_compiled(jammed, energy, force_tol * P / P0, P_box=P)
+    residual, more = minimise_compiled(jammed, energy, force_tol, P_box=P_through)
+    return jammed, residual, evals + more
+
+
+def jam_hydrostatic(packing, energy, P0, force_tol, rel_tol, log, through=None):
+    """The path through jamming (jam_through, from the store `through` when given), then the
+    enthalpy minimised at P0. Returns the packing and the work done."""
+    P_through = through_pressure(P0)
+    compute = functools.partial(jam_through, packing, energy, P_through)
+    jammed, residual, evals = through(compute) if through else compute()
+    minimisations = 2
+    if P0 > P_through:
+        residual, more = minimise_compiled(jammed, energy, force_tol, P_box=P0)
         evals += more
         minimisations += 1
     accept(jammed, energy, P0, residual, force_tol, rel_tol, log)
