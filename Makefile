@@ -109,7 +109,7 @@ campaign: setup
 	@$(PYTHON) -m campaigns.grid make $(CAMPAIGN) > /dev/null
 	@$(MAKE) --no-print-directory -j$(JOBS) -f Makefile -f $(SHOCK_WORKDIR)/build/campaigns/$(CAMPAIGN).mk campaign-runs
 	@$(PYTHON) -m campaigns.grid progress $(CAMPAIGN) --line --jobs $(JOBS)
-	@$(PYTHON) -m postprocess all $(CAMPAIGN)
+	@$(PYTHON) -m postprocess all $(CAMPAIGN) --jobs $(JOBS)
 
 .SECONDEXPANSION:
 campaign-runs: $$(CAMPAIGN_RUNS)

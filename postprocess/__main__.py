@@ -5,6 +5,7 @@ export RUN_DIR --to ovito|vtk, movie RUN_DIR, movies NAME (each has its own --he
 A bad campaign file or a full disk ends with one line and exit status 1."""
 
 import argparse
+import os
 import sys
 
 from campaigns.grid import CampaignError, load
@@ -39,6 +40,8 @@ def main(argv=None):
     p.add_argument("--runs", default=str(WORK / "runs"))
     p.add_argument("--states", default=str(WORK / "states"))
     p.add_argument("--out", default=None, help="default: results/NAME")
+    p.add_argument("--jobs", type=int, default=len(os.sched_getaffinity(0)),
+                   help="processes measuring the runs (default: this machine's cores)")
     a = p.parse_args(argv)
     from pathlib import Path
     # here, not at the top: exporting a run or making its movie needs none of the analysis
@@ -51,7 +54,7 @@ def main(argv=None):
         print(f"postprocess: {error}", file=sys.stderr)
         return 1
     out = Path(a.out) if a.out else WORK / "results" / campaign.name
-    table = summarise(campaign, Path(a.runs), Path(a.states), out)
+    table = summarise(campaign, Path(a.runs), Path(a.states), out, jobs=a.jobs)
     print(f"postprocess: {out / 'summary.csv'} ({len(table)} runs)")
     if a.command in ("all", "findings"):  # the study's findings beside our numbers: findings.md
         from postprocess.report.findings_md import write_findings

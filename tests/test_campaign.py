@@ -296,6 +296,15 @@ def test_progress_from_the_command_line(tmp_path):
                                   f"about {(3 * 30 + 2 * STATE_COST_GUESS) / 2 / 60:.1f} min to go on 2 jobs")
 
 
+def test_the_runs_measured_over_two_processes_give_the_table_of_one(smoke, tmp_path):
+    """make campaign JOBS=1 measured the runs in one process; two give the same files to the byte."""
+    from postprocess.campaign.summary import summarise
+    work, _ = smoke
+    summarise(load("smoke"), work / "runs", work / "states", tmp_path, jobs=2)
+    for name in ("summary.csv", "ensemble.csv"):
+        assert (tmp_path / name).read_text() == (work / "results" / "smoke" / name).read_text()
+
+
 def test_two_packing_ensemble_gives_summary_ensemble_figures_and_report(smoke):
     work, proc = smoke
     results = work / "results" / "smoke"

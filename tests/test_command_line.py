@@ -106,7 +106,7 @@ def test_postprocess_on_a_full_disk_ends_with_one_line_and_status_1(monkeypatch,
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(os, "fsync", raising(no_space()))
 
-    def summarise(campaign, runs, states, out):  # its first write: the summary table
+    def summarise(campaign, runs, states, out, jobs):  # its first write: the summary table
         atomic_write_text(out / "summary.csv", "P0,u_p\n")
 
     monkeypatch.setattr(summary, "summarise", summarise)

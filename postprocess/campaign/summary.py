@@ -4,6 +4,8 @@ and results/NAME/ensemble.csv (one row per grid point over the campaign's seeds,
 from __future__ import annotations
 
 import json
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -54,23 +56,32 @@ def state_rows(campaign: Campaign, states_dir: Path) -> dict:
 
 
 def summarise(campaign: Campaign, runs_dir: Path = WORK / "runs", states_dir: Path = WORK / "states",
-              out_dir: Path | None = None) -> pd.DataFrame:
+              out_dir: Path | None = None, jobs: int = 1) -> pd.DataFrame:
+    """summary.csv and ensemble.csv of the campaign's runs (each measured alone, over `jobs` processes)."""
     out_dir = out_dir or WORK / "results" / campaign.name
     states = state_rows(campaign, states_dir)
     asked = asked_per_point(run.key for run in campaign.runs)
-    rows = []
     for run in campaign.runs:
-        directory = runs_dir / run.key
-        if not run_is_done(directory, run.request()):
+        if not run_is_done(runs_dir / run.key, run.request()):
             raise FileNotFoundError(f"run {run.key} is not done with this campaign's parameters and code "
                                     f"(no summary.json, or one made by other options or code): run the campaign")
-        rows.append({**analyse(directory), **states[run.state_key], "point": point_of(run.key),
-                     "n_asked": asked[point_of(run.key)]})
+    measured = analysed([runs_dir / run.key for run in campaign.runs], jobs)
+    rows = [{**m, **states[run.state_key], "point": point_of(run.key), "n_asked": asked[point_of(run.key)]}
+            for run, m in zip(campaign.runs, measured)]
     table = per_run_checks(pd.DataFrame(rows))
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out_dir / "summary.csv", table.to_csv(index=False))
     atomic_write_text(out_dir / "ensemble.csv", ensemble(table).to_csv(index=False))
     return table
+
+
+def analysed(directories: list[Path], jobs: int) -> list[dict]:
+    """analyse() of each run directory, in order, over `jobs` processes: each run is read and
+    measured on its own, so the rows are the same however many there are."""
+    if jobs <= 1 or len(directories) < 2:
+        return [analyse(d) for d in directories]
+    with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("fork")) as pool:
+        return list(pool.map(analyse, directories, chunksize=max(1, len(directories) // (8 * jobs))))
 
 
 def per_run_checks(table: pd.DataFrame) -> pd.DataFrame:
