@@ -28,12 +28,12 @@ STATE_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/
                  "yade_scripts/scene.py", "yade_scripts/jam.py", "protocol/params.py", "protocol/study.py",
                  "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp",  # the probe's critical step sets the relaxation's
                  "contact_law/NormalScGeom.cpp", "contact_law/NormalScGeom.hpp",  # the step's engines
-                 "yade_scripts/SphereNewtonIntegrator.cpp", "yade_scripts/SphereNewtonIntegrator.hpp")
+                 "yade_scripts/SphereNewtonIntegrator.cpp", "yade_scripts/SphereNewtonIntegrator.hpp",
+                 "yade_scripts/ArrayStep.cpp", "yade_scripts/ArrayStep.hpp")  # the relaxation's step
 #: Sources that decide a fill's path through jamming (yade_scripts/jam.py keeps it for every P0).
 THROUGH_SOURCES = ("yade_scripts/packing.py", "yade_scripts/minimiser.py", "yade_scripts/jam.py", "protocol/params.py")
 #: Sources that decide what a run records (a change reruns campaign runs).
-RUN_SOURCES = STATE_SOURCES + ("yade_scripts/impact.py", "protocol/rules.py", "yade_scripts/run.py",
-                               "yade_scripts/ArrayStep.cpp", "yade_scripts/ArrayStep.hpp")
+RUN_SOURCES = STATE_SOURCES + ("yade_scripts/impact.py", "protocol/rules.py", "yade_scripts/run.py")
 PLUGIN_SOURCES = ("contact_law/Brake.cpp", "contact_law/Brake.hpp", "contact_law/brake_law.hpp",
                   "contact_law/materials/brass260.json",
                   "yade_scripts/ImpactProbe.cpp", "yade_scripts/ImpactProbe.hpp",

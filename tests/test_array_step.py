@@ -10,7 +10,7 @@ import pytest
 
 from conftest import run_driver
 
-CASES = ("brake", "hertz", "handed_over")
+CASES = ("brake", "hertz", "handed_over", "damped")
 ENERGIES = ("U", "E_p_total", "E_p_now", "W")
 
 
@@ -62,7 +62,7 @@ def test_round_off_at_first(results, case):
         assert np.array_equal(a["yielded"], b["yielded"])
 
 
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("case", CASES[:3])
 def test_the_energies_agree_after_3000_steps(results, case):
     """The chaos of the collisions has grown round-off by 1e5 here; a wrong force would give O(1)."""
     mine, theirs = results[case]["arrays"]["snapshots"][-1], results[case]["yade"]["snapshots"][-1]
@@ -90,6 +90,50 @@ def test_the_laws_dissipate_as_they_should(results):
         assert results["handed_over"][step]["snapshots"][0]["E_p_now"] > 0
 
 
+def test_damping_takes_the_energy_the_undamped_step_keeps(results):
+    """Cundall's damping (0.7) on both steps: of the piston's work from 500 to 3,000 steps, the
+    undamped packing keeps all but 0.06% as kinetic, elastic and plastic energy (the step's
+    round-off of the balance), the damped one loses 83% to the damping; each step's motion is the
+    other's to round-off (test_round_off_at_first). Damping's sign switches grow the round-off
+    faster (a hundredfold every 500 steps, against tenfold undamped): the two steps agree to 1e-7
+    after 2,000 steps."""
+    mine, theirs = results["damped"]["arrays"]["snapshots"][3], results["damped"]["yade"]["snapshots"][3]
+    for key in ("pos", *ENERGIES):
+        assert relative(mine[key], theirs[key]) <= 1e-7, key
+    mass = np.asarray(results["brake"]["arrays"]["snapshots"][0]["granules_from_step"]).reshape(8, -1)[6]
+
+    def lost(snapshots):  # the share of the piston's work not in the granules' energies
+        def held(snap):
+            return 0.5 * float(np.sum(mass * np.sum(np.square(snap["vel"]), axis=1))) + snap["U"] + snap["E_p_total"]
+        first, last = snapshots[0], snapshots[-1]
+        return 1 - (held(last) - held(first)) / (last["W"] - first["W"])
+    for step in ("yade", "arrays"):
+        assert abs(lost(results["brake"][step]["snapshots"])) < 2e-3
+        assert lost(results["damped"][step]["snapshots"]) > 0.5
+
+
+def test_a_scene_given_back_holds_what_the_array_step_held(results):
+    """After leave_array_step the scene's interactions are the array step's contacts (the same
+    pairs, overlaps, forces, stiffnesses, histories and yield flags, to the bit), the granules have
+    not moved in the step of zero length that made them, and the law carries the dissipation."""
+    at = results["given_back"]["left"]["at_hand_back"]
+    held, scene = at["held"], at["scene"]
+    assert len(held["id1"]) > 15 and any(held["yielded"])
+    for key in ("id1", "id2", "d", "F", "d_max", "F_max", "E_p", "F_y", "kn", "yielded", "nx", "ny"):
+        assert scene[key] == held[key], key
+    assert at["granules_scene"] == at["granules_held"]
+    assert at["E_p_total"][0] == at["E_p_total"][1] > 0
+
+
+def test_a_scene_given_back_steps_on_as_the_array_step_would(results):
+    """500 steps on YADE's engines after the hand-back against 500 more on the array step: to
+    round-off, as the two steps agree from one start; a history lost or mangled in the hand-back (d_R,
+    Rbar, W_L read by the unloading branch) would part them at once."""
+    left, stayed = results["given_back"]["left"], results["given_back"]["stayed"]
+    for key in ("pos", "vel", *ENERGIES[:3]):
+        assert relative(left[key], stayed[key]) <= 1e-12, key
+
+
 def test_the_verlet_list_was_made_anew_and_histories_carried_across(results):
     for case in CASES:
         assert results[case]["arrays"]["rebuilds"] >= 5  # each one hands every contact's history on
@@ -97,7 +141,8 @@ def test_the_verlet_list_was_made_anew_and_histories_carried_across(results):
 
 def test_what_the_array_step_does_not_do_is_refused_by_name(results):
     r = results["refusals"]
-    assert r["damping"].startswith("ArrayStep: the integrator has damping 0.3")
+    assert r["other damping"].startswith("ArrayStep: the integrator has damping 0.3 or gravity (0.0, 0.0, 0.0); "
+                                         "the array step was asked for damping 0")
     assert r["no granule"].startswith("ArrayStep.adopt: the scene has no granule")
     assert r["other material"] == "ArrayStep.adopt: body 7 has another material than the granules"
     assert r["energy tracking"].startswith("ArrayStep: O.trackEnergy is on")

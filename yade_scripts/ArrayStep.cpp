@@ -314,14 +314,27 @@ void ArrayStep::computeForces()
 	}
 }
 
+namespace {
+	// Cundall's non-viscous damping of an acceleration component, as SphereNewtonIntegrator's
+	double damped(double damping, double dt, double vel, double accel) { return accel * (1 - damping * math::sign(accel * (vel + 0.5 * dt * accel))); }
+}
+
 void ArrayStep::move(double dt)
 {
-	for (size_t i = 0; i < x.size(); ++i) { // SphereNewtonIntegrator, no damping, no gravity
-		vx[i] += dt * (fx[i] / mass[i]);
-		vy[i] += dt * (fy[i] / mass[i]);
-		x[i] += vx[i] * dt;
-		y[i] += vy[i] * dt;
-	}
+	if (damping != 0) // SphereNewtonIntegrator with damping, no gravity
+		for (size_t i = 0; i < x.size(); ++i) {
+			vx[i] += dt * damped(damping, dt, vx[i], fx[i] / mass[i]);
+			vy[i] += dt * damped(damping, dt, vy[i], fy[i] / mass[i]);
+			x[i] += vx[i] * dt;
+			y[i] += vy[i] * dt;
+		}
+	else
+		for (size_t i = 0; i < x.size(); ++i) { // SphereNewtonIntegrator, no damping, no gravity
+			vx[i] += dt * (fx[i] / mass[i]);
+			vy[i] += dt * (fy[i] / mass[i]);
+			x[i] += vx[i] * dt;
+			y[i] += vy[i] * dt;
+		}
 	for (auto& w : walls) {
 		w.centre += w.vel * dt;
 		State& s    = *(*scene->bodies)[w.id]->state; // the walls' bodies move with the step
@@ -448,6 +461,45 @@ void ArrayStep::checkStability()
 	}
 	minCriticalDt = std::min(minCriticalDt, criticalDt);
 	maxDtRatio    = std::max(maxDtRatio, scene->dt / criticalDt);
+}
+
+long ArrayStep::stopRattlers()
+{
+	long stopped = 0;
+	for (size_t i = 0; i < x.size(); ++i)
+		if (fx[i] == 0 && fy[i] == 0 && (vx[i] != 0 || vy[i] != 0)) vx[i] = vy[i] = 0, ++stopped;
+	return stopped;
+}
+
+void ArrayStep::handBack()
+{
+	if (!adopted) throw std::logic_error("ArrayStep.handBack: adopt() the scene first");
+	// the contacts where the granules are now, as YADE's geometry finds them: the law's evaluation
+	// here is what the next step makes first, and it repeats it without effect (the history holds d)
+	computeForces();
+	namespace py = boost::python;
+	const auto pair = [](Body::id_t a, Body::id_t b) { return std::to_string(a) + "-" + std::to_string(b); };
+	long       touching = 0;
+	for (const auto& c : contacts) {
+		if (!c.touching) continue;
+		++touching;
+		const shared_ptr<Interaction> I = scene->interactions->find(id1(c), id2(c));
+		if (!I || !I->isReal() || !I->phys || I->phys->getClassName() != "BrakePhys")
+			throw std::runtime_error("ArrayStep.handBack: contact " + pair(id1(c), id2(c)) + " has no real BrakePhys interaction in the scene");
+		Serializable& phys = *I->phys;
+		const std::pair<const char*, double> values[] = { { "d_max", c.history.d_max }, { "F_max", c.history.F_max }, { "d_R", c.history.d_R },
+			                                              { "Rbar", c.history.R_bar },  { "W_L", c.history.W_L },     { "E_p", c.history.E_p },
+			                                              { "d", c.d },                 { "F", c.F },                 { "kn", c.kn } };
+		for (const auto& [name, value] : values)
+			phys.pySetAttr(name, py::object(value));
+		phys.pySetAttr("yielded", py::object(c.yielded));
+	}
+	long real = 0;
+	for (const auto& I : *scene->interactions)
+		if (I->isReal()) ++real;
+	if (real != touching)
+		throw std::runtime_error("ArrayStep.handBack: the scene has " + std::to_string(real) + " real interactions, the array step "
+		                         + std::to_string(touching) + " contacts");
 }
 
 void ArrayStep::resetStability()

@@ -29,9 +29,11 @@ public:
 	boost::python::dict contactCounts(Real overlapFraction) const;
 	void                checkStability();
 	void                resetStability();
+	long                stopRattlers();
+	void                handBack();
 
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(ArrayStep,GlobalEngine,"The whole step of a channel of spheres between axis-aligned :yref:`Box` walls under Brake's law or its Hertz switch, on flat arrays: a Verlet list of pairs within a skin (made from a grid of cells), the law of every pair and granule-wall contact with its history, and the leapfrog of :yref:`NewtonIntegrator` without damping; the walls move at their velocity. It replaces ForceResetter, the collider, the InteractionLoop and the integrator, and answers what the recorders ask of the law and of :yref:`ImpactProbe` (energies, contact arrays and counts, the piston work, the stability watch) with the same names. :yref:`adopt<ArrayStep.adopt>` takes the scene (granules, walls, the contacts' histories of :yref:`BrakePhys`); :yref:`publish<ArrayStep.publish>` writes positions, velocities and forces back to the bodies. Between the two the scene's bodies and interactions are not kept up to date.",
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(ArrayStep,GlobalEngine,"The whole step of a channel of spheres between axis-aligned :yref:`Box` walls under Brake's law or its Hertz switch, on flat arrays: a Verlet list of pairs within a skin (made from a grid of cells), the law of every pair and granule-wall contact with its history, and the leapfrog of :yref:`NewtonIntegrator` (with Cundall's damping when :yref:`damping<ArrayStep.damping>` is set); the walls move at their velocity. It replaces ForceResetter, the collider, the InteractionLoop and the integrator, and answers what the recorders ask of the law and of :yref:`ImpactProbe` (energies, contact arrays and counts, the piston work, the stability watch) with the same names. :yref:`adopt<ArrayStep.adopt>` takes the scene (granules, walls, the contacts' histories of :yref:`BrakePhys`); :yref:`publish<ArrayStep.publish>` writes positions, velocities and forces back to the bodies. Between the two the scene's bodies and interactions are not kept up to date.",
 		((Body::id_t,first,4,,"First granule id; the bodies below it are the box walls."))
 		((bool,elastic,false,,"Hertz's law instead of Brake's (the history is kept, not advanced)."))
 		((Real,young,0,,"Young's modulus of the granules and walls [Pa] (set by adopt from the bodies' material)."))
@@ -39,6 +41,7 @@ public:
 		((Real,sigma_y,0,,"Yield stress [Pa] (set by adopt)."))
 		((Real,n,0,,"Meyer exponent [-] (set by adopt)."))
 		((Real,p0,0,,"Plastic-flow pressure [Pa] (set by adopt)."))
+		((Real,damping,0,,"Cundall's non-viscous damping of the granules' accelerations, as :yref:`SphereNewtonIntegrator`'s (a jammed state's relaxation; impacts run without)."))
 		((Real,skin,0.5,,"Verlet skin as a fraction of the smallest radius: pairs within their reach plus this are kept, and the list is made anew when a granule (or a wall) has moved half of it."))
 		((Real,plasticDissipation,0,,"Plastic energy dissipated since adopt, plus what it started from [J]."))
 		((Real,work,0,,"Work done on the granules by the moving walls (ImpactProbe's trapezoidal rule) [J]."))
@@ -53,6 +56,8 @@ public:
 		/*ctor*/,
 		.def("adopt",&ArrayStep::adopt,"Take the scene: granules (ids >= first, spheres of one BrakeMat), the walls (boxes below first), the real contacts with their BrakePhys histories; the material's constants. Raises ValueError naming what does not fit.")
 		.def("publish",&ArrayStep::publish,(boost::python::arg("bodies")=true),"Write this step's forces on the walls to the force container and, with bodies, the granules' positions, velocities and forces to theirs (for saving, or any reader of the bodies; a record reads granuleData).")
+		.def("stopRattlers",&ArrayStep::stopRattlers,"Zero the velocity of every moving granule that no contact touches (its net force exactly zero, as after ForceResetter and the loop); returns how many.")
+		.def("handBack",&ArrayStep::handBack,"Evaluate the contacts where the granules are now (the law's evaluation the next step would make first, and repeat without effect), then write every contact's state and history (d, F, kn, yielded and BrakePhys's d_max, F_max, d_R, Rbar, W_L, E_p) into the scene's interaction of the same pair, which YADE's engines have made again (laws.leave_array_step). Raises RuntimeError naming a pair without a real interaction, or an interaction the array step has no contact for.")
 		.def("granuleData",&ArrayStep::granuleData,(boost::python::arg("first")=4),"The granules as :yref:`ImpactProbe.granuleData` gives them (8 rows of doubles in the order of body ids: x, y, vx, vy, fx, fy, mass, radius), from the arrays.")
 		.def("elasticEnergy",&ArrayStep::elasticEnergy,"Elastic energy of the contacts [J], as the law's.")
 		.def("plasticEnergy",&ArrayStep::plasticEnergy,"Sum of E_p over the contacts that exist now [J].")

@@ -9,6 +9,7 @@ manifest of its parameters, its material (name, its file's sha256, values) and c
 does not match its checksum, is rebuilt, never used.
 """
 
+import contextlib
 import dataclasses
 import fcntl
 import gzip
@@ -25,7 +26,7 @@ from yade import wrapper
 from contact_law import Material
 from yade_scripts import packing as pk
 from yade_scripts import scene
-from yade_scripts.laws import brake_law, run_checked
+from yade_scripts.laws import brake_law, leave_array_step, run_checked, use_array_step
 from protocol.params import JamParams
 from protocol.store import state_is_done
 from protocol.store import (STATE_SOURCES, THROUGH_SOURCES, atomic_path, atomic_write_json, file_sha256, material_record,
@@ -34,43 +35,72 @@ from protocol.store import (STATE_SOURCES, THROUGH_SOURCES, atomic_path, atomic_
 O = wrapper.Omega()
 
 
-def relax(ke_max, damping, log, max_steps=2_000_000, check_every=200, min_steps=1000):
+def relax(ke_max, damping, log, step=None, max_steps=2_000_000, check_every=200, min_steps=1000):
     """Damped steps until the granules' kinetic energy is at most ke_max. Returns (steps, KE,
-    rattlers stopped). A rattler (a granule without contacts) flies free in its cage, and
-    NewtonIntegrator's damping, proportional to the force, never slows it: after the switch to
+    rattlers stopped). step: the ArrayStep the scene runs on (on_arrays), or None for YADE's
+    engines. A rattler (a granule without contacts) flies free in its cage, and
+    Cundall's damping, proportional to the force, never slows it: after the switch to
     Brake at 250 kPa the contact network was at rest (net forces ~1e-7 N, no contact on the virgin
     curve) within 13,000 steps while one rattler at 5.7e-4 m/s held KE at 1.5e-8 J for 110,000
     more, losing energy only in rare, nearly elastic collisions. Rattlers are stopped at every check."""
-    scene.newton().damping = damping
-    O.dt = 0.3 * scene.critical_time_step()
+    if step is None:
+        scene.newton().damping = damping
+    else:
+        step.damping = damping
+    O.dt = 0.3 * scene.critical_time_step(step)
     steps, ke, stopped = 0, math.inf, 0
     while steps < max_steps:
         run_checked(check_every)
         steps += check_every
-        freed, ke = stop_rattlers()
-        stopped += freed
+        stopped += stop_rattlers(step)
+        ke = scene.kinetic_energy(step)
         if steps % (50 * check_every) == 0:
             log(f"relax: {steps} steps, KE {ke:.3g} J")
-            O.dt = 0.3 * scene.critical_time_step()  # contacts stiffen or soften as it settles
+            O.dt = 0.3 * scene.critical_time_step(step)  # contacts stiffen or soften as it settles
         if ke <= ke_max and steps >= min_steps:
             return steps, ke, stopped
     raise RuntimeError(f"relaxation did not reach KE <= {ke_max} J in {max_steps} steps (KE {ke:.3g} J)")
 
 
-def stop_rattlers() -> tuple[int, float]:
+def stop_rattlers(step=None) -> int:
     """Zero the velocity of every moving granule that no contact touches (its net force is zero:
-    ForceResetter clears it and only contacts add to it); returns how many, and the granules'
-    kinetic energy after (from the same read of their state)."""
+    the step clears it and only contacts add to it); returns how many. step: as for relax."""
+    if step is not None:
+        return step.stopRattlers()
     g = scene.granule_arrays()
     free = ~np.any(g.force, axis=1) & np.any(g.vel, axis=1)
     for i in np.flatnonzero(free):
         O.bodies[scene.FIRST_GRANULE + int(i)].state.vel = (0, 0, 0)
-    vel = np.where(free[:, None], 0.0, g.vel)
-    return int(free.sum()), float(0.5 * np.sum(g.mass * np.sum(vel**2, axis=1)))
+    return int(free.sum())
 
 
-def contact_report():
-    c = brake_law().contactArrays()
+@contextlib.contextmanager
+def on_arrays(damping):
+    """Inside the block the scene steps on ArrayStep, with Cundall's damping; after it, the scene is
+    given back to YADE's engines with its contacts' histories (laws.leave_array_step), to be saved
+    as they would have left it. The relaxation costs what an impact's step does (5.6x YADE's
+    engines on the study's channel; docs/speed-accuracy.md)."""
+    engines = list(O.engines)
+    scene.newton().damping = damping
+    step = use_array_step(scene.FIRST_GRANULE, damping=damping)
+    yield step
+    leave_array_step(step, engines)
+
+
+def settle(params: JamParams, step, log) -> dict:
+    """Relax the scene on the array step and measure it: its pressure from the wall forces and its
+    contacts (what a state's report records of the elastic state and of the Brake one)."""
+    steps, ke, stopped = relax(params.ke_max, params.damping, log, step)
+    step.publish(bodies=False)  # this step's wall forces, for the stress
+    P, sxx, syy = scene.wall_stress(params.channel.stress_depth)
+    return {"relax_steps": steps, "KE": ke, "rattler_stops": stopped, "P0": P, "sigma_xx": sxx, "sigma_yy": syy,
+            "stress_ratio": syy / sxx, **contact_report(step)}
+
+
+def contact_report(source=None):
+    """The contacts of the law (or of source, the array step): how many, the coordination, the
+    fractions over the yield force and yielded."""
+    c = (source or brake_law()).contactArrays()
     F, F_y = np.asarray(c["F"]), np.asarray(c["F_y"])
     granule_pair = np.minimum(c["id1"], c["id2"]) >= scene.FIRST_GRANULE
     n_granules = len(O.bodies) - scene.FIRST_GRANULE
@@ -104,12 +134,11 @@ def build_state(params: JamParams, material: Material, log=print, elastic_dir: P
         packed, numpy_report = pk.jam(fill, material, params.P0, log=log, method=params.method, through=through)
         t_min = time.time() - t0
         scene.build(packed, material, elastic=True)
-        steps, ke, stopped = relax(params.ke_max, params.damping, log)
-        P, sxx, syy = scene.wall_stress(params.channel.stress_depth)
-        report = {"minimisation": numpy_report, "minimisation_time_s": t_min,
-                  "elastic": {"relax_steps": steps, "KE": ke, "rattler_stops": stopped, "P0": P, "sigma_xx": sxx, "sigma_yy": syy,
-                              "stress_ratio": syy / sxx, **contact_report()}}
-        log(f"jam: elastic state P0 {P:.5g} Pa, sigma_yy/sigma_xx {syy / sxx:.3f}, KE {ke:.3g} J")
+        with on_arrays(params.damping) as step:
+            elastic = settle(params, step, log)
+        report = {"minimisation": numpy_report, "minimisation_time_s": t_min, "elastic": elastic}
+        log(f"jam: elastic state P0 {elastic['P0']:.5g} Pa, sigma_yy/sigma_xx {elastic['stress_ratio']:.3f}, "
+            f"KE {elastic['KE']:.3g} J")
     else:
         elastic = load_state(elastic_dir)
         network = np.load(elastic_dir / "network.npz")
@@ -119,11 +148,9 @@ def build_state(params: JamParams, material: Material, log=print, elastic_dir: P
         log(f"jam: starting from the elastic state {elastic_dir.name}")
     if params.law == "brake":
         brake_law().elastic = False
-        steps, ke, stopped = relax(params.ke_max, params.damping, log)
-        P, sxx, syy = scene.wall_stress(params.channel.stress_depth)
-        report["brake"] = {"relax_steps": steps, "KE": ke, "rattler_stops": stopped, "P0": P, "sigma_xx": sxx, "sigma_yy": syy,
-                           "stress_ratio": syy / sxx, **contact_report()}
-        log(f"jam: after the switch to Brake P0 {P:.5g} Pa, yielded fraction "
+        with on_arrays(params.damping) as step:
+            report["brake"] = settle(params, step, log)
+        log(f"jam: after the switch to Brake P0 {report['brake']['P0']:.5g} Pa, yielded fraction "
             f"{report['brake']['yielded_fraction']:.4f}")
     # the jam controls the elastic state's pressure; under the fixed walls the switch to Brake lets
     # yielded contacts relax (docs/model.md section 3.4: re-equilibrate), so a Brake state carries a little less

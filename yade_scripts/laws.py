@@ -79,28 +79,49 @@ _REPLACED_BY_ARRAY_STEP = ("ForceResetter", "InsertionSortCollider", "Interactio
                            "SphereNewtonIntegrator", "ImpactProbe")
 
 
-def use_array_step(first, stability_period=0, omega=None):
+def use_array_step(first, stability_period=0, omega=None, damping=0.0):
     """Replace the scene's step by ArrayStep (yade_scripts/ArrayStep.hpp): the same law, walls and
     leapfrog on flat arrays, the scene's contacts and their histories adopted. The law's elastic
-    switch and accumulated dissipation carry over. Refused (ValueError) for what it does not do:
-    damping, gravity, a time stepper, O.energy. Returns the ArrayStep, which answers what the recorders ask
-    of the law and of ImpactProbe. first: the first granule's id."""
+    switch and accumulated dissipation carry over. damping: Cundall's, which the integrator must
+    have too (a jammed state's relaxation; an impact has none). Refused (ValueError) for what it
+    does not do: another damping than the integrator's, gravity, a time stepper, O.energy. Returns
+    the ArrayStep, which answers what the recorders ask of the law and of ImpactProbe. first: the
+    first granule's id. leave_array_step gives the scene back to YADE's engines."""
     omega = omega or wrapper.Omega()
     law = brake_law(omega)
     for engine in omega.engines:
-        if isinstance(engine, wrapper.NewtonIntegrator) and (engine.damping != 0 or tuple(engine.gravity) != (0, 0, 0)):
+        if isinstance(engine, wrapper.NewtonIntegrator) and (engine.damping != damping or tuple(engine.gravity) != (0, 0, 0)):
             raise ValueError(f"ArrayStep: the integrator has damping {engine.damping:g} or gravity "
-                             f"{tuple(engine.gravity)}; the array step has neither")
+                             f"{tuple(engine.gravity)}; the array step was asked for damping {damping:g} and has no gravity")
         if isinstance(engine, wrapper.GlobalStiffnessTimeStepper):
             raise ValueError("ArrayStep: the scene has a GlobalStiffnessTimeStepper; the array step keeps dt fixed")
     if omega.trackEnergy:
         raise ValueError("ArrayStep: O.trackEnergy is on; the array step keeps its own energies (elasticEnergy, "
                          "totalPlasticDissipation, work), not O.energy")
     step = wrapper.ArrayStep(first=first, elastic=law.elastic, plasticDissipation=law.totalPlasticDissipation(),
-                             stabilityPeriod=stability_period, label="arrayStep")
+                             stabilityPeriod=stability_period, damping=damping, label="arrayStep")
     step.adopt()
     omega.engines = [step] + [e for e in omega.engines if type(e).__name__ not in _REPLACED_BY_ARRAY_STEP]
     return step
+
+
+def leave_array_step(step, engines, omega=None):
+    """Give the scene back to YADE's engines (`engines`, the scene's before use_array_step), as
+    they would have left it: the bodies where the array step has them, and every contact an
+    interaction with the array step's state and history, so that the scene saves and steps as if
+    YADE's engines had stepped it. The collider and the functors make the interactions in one step
+    of zero length (nothing moves); ArrayStep.handBack then writes the contacts' state where the
+    granules are and their histories into them, and their forces into the force container; the
+    law takes the array step's accumulated dissipation."""
+    omega = omega or wrapper.Omega()
+    step.publish()
+    omega.engines = engines
+    dt, omega.dt = omega.dt, 0.0
+    run_checked(1, omega)
+    omega.dt = dt
+    step.handBack()
+    step.publish()  # the forces of the contacts as handed back, not of the zero step's fresh histories
+    brake_law(omega).initPlasticDissipation(step.totalPlasticDissipation())
 
 
 def _functor(omega, dispatcher, kind):

@@ -91,19 +91,22 @@ def wall_stress(depth):
     return stress_from_wall_forces(F, x_r - x_l, y_t - y_b, depth)
 
 
-def kinetic_energy():
-    g = granule_arrays()
+def kinetic_energy(reader=None):
+    """The granules' kinetic energy (J); reader: as for granule_arrays."""
+    g = granule_arrays(reader or _READER)
     return float(0.5 * np.sum(g.mass * np.sum(g.vel**2, axis=1)))
 
 
-def critical_time_step():
+def critical_time_step(step=None):
     """The critical step of the contacts now, by the one rule the run's stability watch applies
     (ImpactProbe.checkStability): min_i 2 sqrt(m_i / K_i), K_i the largest diagonal term of granule
-    i's contact stiffness; a step above it is unstable for certain."""
-    if O.interactions.countReal() == 0:  # contacts are made by the first step
+    i's contact stiffness; a step above it is unstable for certain. step: the ArrayStep the scene
+    runs on (which holds the contacts), or None for the scene's interactions."""
+    contacts = step.contactCounts(1.0)["n_contacts"] if step is not None else O.interactions.countReal()
+    if contacts == 0:  # contacts are made by the first step
         O.dt, saved = 1e-9, O.dt
         O.step()
         O.dt = saved
-    probe = wrapper.ImpactProbe()
+    probe = step if step is not None else wrapper.ImpactProbe()
     probe.checkStability()
     return float(probe.criticalDt)
