@@ -11,9 +11,10 @@ The states: the study's jammed Brake state, and for the larger channels copies o
 or across the channel (benchmarks/tiled_state.py: mirrored copies, relaxed briefly), which are
 made in seconds where jamming 5,500 granules takes minutes. The jamming column is what
 `yade_scripts/run.py --jam_only` costs for a fresh state of that channel, up to --jam-up-to
-granules (jamming grows faster than N). Writes results/benchmark/scaling.{csv,md,png}.
+granules (jamming grows faster than N), with its exponent (jam time ~ N^b) per shape. Writes
+results/benchmark/scaling.{csv,md,png}; --from-csv redraws the table and figure of a run's csv.
 
-    python3 -m benchmarks.scaling [--repeats 3] [--jam-up-to 5500]
+    python3 -m benchmarks.scaling [--repeats 3] [--jam-up-to 5500] [--from-csv results/benchmark/scaling.csv]
 """
 
 import argparse
@@ -146,29 +147,57 @@ def measure(repeats, jam_up_to):
     return pd.DataFrame(rows)
 
 
+def of_shape(table, shape):
+    """The base channel's row and that shape's."""
+    return table[(table["shape"] == shape) | (table["shape"] == "both")].sort_values("granules")
+
+
+def slope(granules, cost) -> float:
+    """The least-squares slope of log cost against log N."""
+    return float(np.polyfit(np.log(granules), np.log(cost), 1)[0])
+
+
 def exponent(table, shape, column):
-    """The slope b of log(cost per step) against log N over the base channel and that shape's."""
-    mine = table[(table["shape"] == shape) | (table["shape"] == "both")]
-    return float(np.polyfit(np.log(mine.granules), np.log(mine[column] * mine.granules), 1)[0])
+    """b of the cost per step ~ N^b (column: a cost per granule-step) over the base channel and that shape's."""
+    mine = of_shape(table, shape)
+    return slope(mine.granules, mine[column] * mine.granules)
+
+
+def jam_exponent(table, shape, column="jam_s"):
+    """b of jam time ~ N^b over the jammed channels of that shape (None with fewer than two)."""
+    mine = of_shape(table, shape).dropna(subset=[column])
+    return slope(mine.granules, mine[column]) if len(mine) >= 2 else None
 
 
 def figure(table, path):
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, (ax, jam) = plt.subplots(1, 2, figsize=(11, 4.4))
     for shape, marker in (("wider", "o"), ("longer", "s")):
-        mine = table[(table["shape"] == shape) | (table["shape"] == "both")].sort_values("granules")
+        mine = of_shape(table, shape)
         for name, style in (("", "-"), ("_yade", "--"), ("_no_prefetch", ":")):
             b = exponent(table, shape, f"cpu_us_per_granule_step{name}")
             ax.plot(mine.granules, mine[f"cpu_us_per_granule_step{name}"], marker + style, mfc="none" if name else None,
                     label=f"{shape}, {LABELS[name]} (b = {b:.2f})")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ticks = sorted(set(table.granules))
-    ax.set_xticks(ticks, [str(int(n)) for n in ticks])
-    ax.minorticks_off()
-    ax.set_xlabel("granules N")
-    ax.set_ylabel("CPU time per granule-step (µs)")
-    ax.set_title("Brake step, one thread; cost per step ~ N^b")
-    ax.legend(fontsize=7)
+        jammed = mine.dropna(subset=["jam_s"])
+        for column, style, what in (("jam_s", "-", "whole jam"), ("minimisation_s", ":", "minimisation")):
+            b = jam_exponent(table, shape, column)
+            if b is not None:
+                jam.plot(jammed.granules, jammed[column], marker + style, mfc="none" if column != "jam_s" else None,
+                         label=f"{shape}, {what} (b = {b:.2f})")
+    base = table[table["shape"] == "both"].dropna(subset=["jam_s"])
+    if len(base):  # the goal's slope through the study's channel
+        n = np.array([BASE.n_granules, table.granules.max()])
+        jam.plot(n, float(base.jam_s.iloc[0]) * (n / n[0]) ** 1.5, "k--", lw=0.8, label="N^1.5 from the study's channel")
+    for a_, title, label in ((ax, "Brake step, one thread; cost per step ~ N^b", "CPU time per granule-step (µs)"),
+                             (jam, "Jamming a fresh state (run.py --jam_only); time ~ N^b", "wall time (s)")):
+        a_.set_xscale("log")
+        a_.set_yscale("log")
+        ticks = sorted(set(table.granules))
+        a_.set_xticks(ticks, [str(int(n)) for n in ticks])
+        a_.minorticks_off()
+        a_.set_xlabel("granules N")
+        a_.set_ylabel(label)
+        a_.set_title(title, fontsize=10)
+        a_.legend(fontsize=7)
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
@@ -209,10 +238,22 @@ def markdown(table, a):
             column = mine[f"cpu_us_per_granule_step{name}"]
             cells.append(f"{exponent(table, shape, f'cpu_us_per_granule_step{name}'):.3f} | {column.max() / column.min():.2f}")
         lines.append(f"| {shape} | " + " | ".join(cells) + " |")
-    for _, r in table.iloc[[0, -1]].iterrows():
+    lines += ["", "Jamming time ~ N^b (least squares over the channels jammed, the base channel and each shape's):", "",
+              "| shape | channels jammed | b, whole jam | b, minimisation |", "|---|---|---|---|"]
+    for shape in ("wider", "longer"):
+        b_jam, b_min = jam_exponent(table, shape), jam_exponent(table, shape, "minimisation_s")
+        sizes = ", ".join(str(int(n)) for n in of_shape(table, shape).dropna(subset=["jam_s"]).granules)
+        lines.append(f"| {shape} | {sizes} | " + " | ".join("" if b is None else f"{b:.2f}" for b in (b_jam, b_min)) + " |")
+    for _, r in table.iloc[[0, -1]].iterrows() if "engine_share" in table else ():  # csvs before 2026-12-18 lack it
         lines += ["", f"Where YADE's step goes at {int(r.granules)} granules (its engine timers): "
-                  + ", ".join(f"{k} {v:.0%}" for k, v in r.engine_share.items()) + "."]
+                  + ", ".join(f"{k} {v:.0%}" for k, v in engine_share(r).items()) + "."]
     return "\n".join(lines) + "\n"
+
+
+def engine_share(row) -> dict:
+    """The share of each engine in YADE's step (a dict; the csv keeps it as JSON)."""
+    share = row.engine_share
+    return json.loads(share) if isinstance(share, str) else share
 
 
 def main(argv=None):
@@ -222,11 +263,14 @@ def main(argv=None):
                    help="rounds over all sizes and steps, interleaved; each keeps its fastest")
     p.add_argument("--jam-up-to", type=int, default=5500,
                    help="jam fresh states of the channels up to this many granules for the jamming column")
+    p.add_argument("--from-csv", type=Path, default=None,
+                   help="measure nothing: redraw the table and figure of this scaling.csv (its --repeats given again)")
     a = p.parse_args(argv)
-    table = measure(a.repeats, a.jam_up_to)
+    table = pd.read_csv(a.from_csv) if a.from_csv else measure(a.repeats, a.jam_up_to)
     out = WORK / "results" / "benchmark"
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / "scaling.csv", table.drop(columns="engine_share").to_csv(index=False))
+    csv = table.assign(engine_share=[json.dumps(engine_share(r)) for _, r in table.iterrows()]) if "engine_share" in table else table
+    atomic_write_text(out / "scaling.csv", csv.to_csv(index=False))
     figure(table, out / "scaling.png")
     text = markdown(table, a)
     atomic_write_text(out / "scaling.md", text)

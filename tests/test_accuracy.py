@@ -1,5 +1,8 @@
 """The accuracy study's bookkeeping (benchmarks/accuracy.py): what counts as the reference, how a
-run is named, the quantities taken at a common time, and the choice of the default step."""
+run is named, the quantities taken at a common time, and the choice of the default step; and the
+reports of the cost benchmarks (benchmarks/campaign_cost.py, benchmarks/scaling.py)."""
+
+import json
 
 import numpy as np
 import pandas as pd
@@ -102,3 +105,43 @@ def test_the_campaign_cost_table_names_both_settings_and_the_largest_errors():
     assert "v_s 0.23%, dEp_over_W 0.25%, p_dyn 2.77%, balance 0.03%" in text
     assert "| hertz | 50 | 0.8 | ok | 0.4 | 2.5 | 0.23% |  | 2.77% | 0.03% |" in text  # no E_p for Hertz
     assert "Jammed states (18), built once for both: 57 s." in text
+
+
+def scaling_table():
+    """A scaling benchmark's table of five channels: a step cost flat per granule on arrays and as
+    N^0.4 per granule on YADE's engines, jams of the base channel and two of each shape costing
+    8 s x (N / 1375)^1.5 wider and ^1.25 longer, their minimisations half of it."""
+    rows = []
+    for shape, sizes, b_jam in (("both", (1375,), 1.5), ("wider", (2750, 5500), 1.5), ("longer", (2750, 5500), 1.25)):
+        for n in sizes:
+            jam = 8.0 * (n / 1375) ** b_jam
+            rows.append({"shape": shape, "width": 0.4 * (n / 1375 if shape == "wider" else 1), "length": 4.0,
+                         "granules": n, "state": "jammed", "contacts": 2 * n, "jam_s": jam, "jam_rss_mb": 250.0,
+                         "minimisation_s": jam / 2, "spread": 0.1, "spread_yade": 0.1, "spread_no_prefetch": 0.1,
+                         "cpu_us_per_granule_step": 0.05, "cpu_us_per_granule_step_yade": 0.2 * (n / 1375) ** 0.4,
+                         "cpu_us_per_granule_step_no_prefetch": 0.3, "us_per_granule_step": 0.05, "rebuilds": 2,
+                         "rss_mb": 160.0, "rss_mb_yade": 160.0,
+                         "engine_share": {"InteractionLoop": 0.75, "SphereNewtonIntegrator": 0.25}})
+    return pd.DataFrame(rows)
+
+
+def test_the_scaling_report_gives_the_exponents_of_step_and_jam_and_redraws_from_its_csv(tmp_path, monkeypatch):
+    """benchmarks/scaling.py: b of the step cost (1 flat, 1.4 for N^0.4 per granule) and of the
+    jam (1.5 and 1.25, the minimisation's the same) recovered from a table that has them; the csv
+    it writes (the engines' shares as JSON) redraws to the same report."""
+    import argparse
+
+    from benchmarks import scaling
+    table = scaling_table()
+    assert scaling.exponent(table, "wider", "cpu_us_per_granule_step") == pytest.approx(1.0)
+    assert scaling.exponent(table, "longer", "cpu_us_per_granule_step_yade") == pytest.approx(1.4)
+    assert scaling.jam_exponent(table, "wider") == pytest.approx(1.5)
+    assert scaling.jam_exponent(table, "longer", "minimisation_s") == pytest.approx(1.25)
+    text = scaling.markdown(table, argparse.Namespace(repeats=3))
+    assert "| wider | 1375, 2750, 5500 | 1.50 | 1.50 |" in text and "| longer | 1375, 2750, 5500 | 1.25 | 1.25 |" in text
+    assert "InteractionLoop 75%, SphereNewtonIntegrator 25%" in text
+    monkeypatch.setattr(scaling, "WORK", tmp_path)
+    (tmp_path / "given.csv").write_text(table.assign(engine_share=table.engine_share.map(json.dumps)).to_csv(index=False))
+    scaling.main(["--from-csv", str(tmp_path / "given.csv")])
+    assert (tmp_path / "results" / "benchmark" / "scaling.md").read_text() == text
+    assert (tmp_path / "results" / "benchmark" / "scaling.png").stat().st_size > 10_000
