@@ -80,7 +80,7 @@ def small_hertz_run(tmp_path_factory):
     subprocess.run([str(YADE), "-n", "-j1", "-x", "yade_scripts/run.py", *map(str, args)], cwd=ROOT,
                    check=True, capture_output=True)
     (ydir,) = (work / "runs").glob("*")
-    (sdir,) = (work / "states").glob("*")
+    (sdir,) = (work / "states").glob("P0=*")  # beside them, through/: the kept paths through jamming
     return work, ydir, sdir
 
 
