@@ -1,8 +1,9 @@
 """Jam a channel to a confining pressure P0 and cache the state (docs/model.md sections 3.1-3.4).
 
 Runs inside YADE. Steps: random fill; compression (top and left walls inward) to P0 by energy
-minimisation of the elastic packing (yade_scripts/packing.py); in YADE, damped relaxation under the
-elastic law until the kinetic energy is at most JamParams.ke_max (1e-13 J) and P0 measured from the wall forces; for the
+minimisation of the elastic packing (yade_scripts/packing.py; a fill's path through jamming is
+kept, through_store, for all its P0); in YADE, damped relaxation on the array step (handed back to
+YADE's engines with its contacts' histories, on_arrays) under the elastic law until the kinetic energy is at most JamParams.ke_max (1e-13 J) and P0 measured from the wall forces; for the
 elastoplastic law, the switch to Brake and a second relaxation, starting from the cached elastic
 state of the same packing (built first if missing), so one jam serves both laws. The state is saved atomically with a
 manifest of its parameters, its material (name, its file's sha256, values) and code version; a state whose manifest does not match, or whose file
