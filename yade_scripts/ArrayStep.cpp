@@ -314,27 +314,20 @@ void ArrayStep::computeForces()
 	}
 }
 
-namespace {
-	// Cundall's non-viscous damping of an acceleration component, as SphereNewtonIntegrator's
-	double damped(double damping, double dt, double vel, double accel) { return accel * (1 - damping * math::sign(accel * (vel + 0.5 * dt * accel))); }
-}
-
 void ArrayStep::move(double dt)
 {
-	if (damping != 0) // SphereNewtonIntegrator with damping, no gravity
-		for (size_t i = 0; i < x.size(); ++i) {
-			vx[i] += dt * damped(damping, dt, vx[i], fx[i] / mass[i]);
-			vy[i] += dt * damped(damping, dt, vy[i], fy[i] / mass[i]);
-			x[i] += vx[i] * dt;
-			y[i] += vy[i] * dt;
-		}
-	else
-		for (size_t i = 0; i < x.size(); ++i) { // SphereNewtonIntegrator, no damping, no gravity
-			vx[i] += dt * (fx[i] / mass[i]);
-			vy[i] += dt * (fy[i] / mass[i]);
-			x[i] += vx[i] * dt;
-			y[i] += vy[i] * dt;
-		}
+	// SphereNewtonIntegrator without gravity: Cundall's damping of each acceleration component
+	// when damping is set (skipped at zero, as there, so an impact's numbers stay to the bit)
+	const auto accel = [&](double force, double m, double vel) {
+		const double a = force / m;
+		return damping != 0 ? a * (1 - damping * math::sign(a * (vel + 0.5 * dt * a))) : a;
+	};
+	for (size_t i = 0; i < x.size(); ++i) {
+		vx[i] += dt * accel(fx[i], mass[i], vx[i]);
+		vy[i] += dt * accel(fy[i], mass[i], vy[i]);
+		x[i] += vx[i] * dt;
+		y[i] += vy[i] * dt;
+	}
 	for (auto& w : walls) {
 		w.centre += w.vel * dt;
 		State& s    = *(*scene->bodies)[w.id]->state; // the walls' bodies move with the step
