@@ -263,8 +263,9 @@ def write_requests(campaign: Campaign, build: Path) -> Path:
 
 
 def make_rules(campaign: Campaign, build: Path, runs_dir: Path | None = None) -> str:
-    """A Makefile fragment: one target per run, each after its jammed state and its request, the
-    runs of a group (Campaign.groups) made together by one grouped rule, one YADE process. A run
+    """A Makefile fragment: one target per run, each after its request, the runs of a group
+    (Campaign.groups) and their jammed state made together by one grouped rule, one YADE process
+    (a Brake group after the elastic state its state starts from). A run
     that is not done by content (its recorded request differs from the campaign's: made by hand
     with other options, by other code, or interrupted) is phony, so make reruns its group whatever
     the file times say (run.py reuses the group's finished runs). Every run's summary and state's
@@ -292,23 +293,18 @@ def make_rules(campaign: Campaign, build: Path, runs_dir: Path | None = None) ->
              "CAMPAIGN_RUNS := " + " ".join(target(r) for r in campaign.runs),
              ".PHONY: " + " ".join(target(r) for r in stale),
              ".PRECIOUS: " + " ".join([target(r) for r in campaign.runs] + [manifest(k) for k in states]), ""]
-    for key, run in states.items():
-        log = mk(f"{logs}/{key}.jam.log")
-        # a Brake state starts from the elastic state of its packing: jam that first (in parallel
-        # with other pressures) rather than wait for it on its lock
-        elastic = dataclasses.replace(run.jam, law="hertz").key
-        after = " " + manifest(elastic) if run.jam.law == "brake" and elastic in states else ""
-        lines += [manifest(key) + ":" + after,
-                  f"\t@$(YADE) -n -j1 -x yade_scripts/run.py --jam_only {' '.join(run.args())} "
-                  f"--states $(WORK)/states > '{log}' 2>&1 || {{ tail -20 '{log}'; echo 'FAILED  jam {mk(key)} (log: {log})'; exit 1; }}",
-                  f"\t@echo 'jammed  {mk(key)}'", ""]
     # a run without numbers still counts as done: its line (run.py prints "UNSTABLE  <key>") is shown
     codes = {code: status for status, code in EXIT_CODES.items() if code}
     no_numbers = "|".join(status.upper() for status in codes.values())
     for key, group in campaign.groups.items():
         log = mk(f"{logs}/{key}.log")
         requests = " ".join(mk(f"{logs}/{run.key}.json") for run in group)
-        lines += [" ".join(target(run) for run in group) + " &: " + manifest(group[0].state_key) + " " + requests,
+        # the group's process jams its state when it is missing (a YADE start less per state); a
+        # Brake state starts from the elastic state of its packing, made by that state's group
+        jam = group[0].jam
+        elastic = dataclasses.replace(jam, law="hertz").key
+        after = " " + manifest(elastic) if jam.law == "brake" and elastic in states else ""
+        lines += [" ".join(target(run) for run in group) + " " + manifest(key) + " &:" + after + " " + requests,
                   f"\t@$(YADE) -n -j1 -x yade_scripts/run.py {' '.join(group_args(group))} --states $(WORK)/states "
                   f"--runs $(WORK)/runs > '{log}' 2>&1; rc=$$?; case $$rc in 0|{'|'.join(map(str, codes))}) "
                   f"awk -v path='{log}' '/^({no_numbers})  / {{ print $$0 \" (no numbers; log: \" path \")\" }}' '{log}' ;; "

@@ -43,7 +43,8 @@ def test_one_process_makes_every_run_of_a_state_each_with_its_options(tmp_path):
     assert args[args.index("--dt") + 1:args.index("--dt_safety")] == ["1e-07", "2e-07", "1e-07", "2e-07"]
     assert args[args.index("--dt_safety") + 1:args.index("--record_interval")] == ["0.0"]  # shared: once
     rule = next(line for line in make_rules(campaign, tmp_path / "build", tmp_path / "runs").splitlines() if " &: " in line)
-    assert rule.split(" &: ")[0].split() == [f"$(WORK)/runs/{r.key}/summary.json".replace("=", "$(E)") for r in group]
+    state = f"$(WORK)/states/{group[0].state_key}/manifest.json".replace("=", "$(E)")
+    assert rule.split(" &: ")[0].split() == [f"$(WORK)/runs/{r.key}/summary.json".replace("=", "$(E)") for r in group] + [state]
 
 
 def test_bad_grid_values_are_refused(tmp_path):
@@ -188,11 +189,20 @@ def test_impact_options_are_validated():
         ImpactParams(u_p=1.0, dt=1e-5, record_interval=1e-6)
 
 
-def test_brake_states_are_jammed_after_the_elastic_state_they_start_from(tmp_path):
-    rules = make_rules(load("default"), tmp_path)
-    brake = [line for line in rules.splitlines() if line.startswith("$(WORK)/states/P0$(E)50kPa~law$(E)brake~seed$(E)1~")]
-    assert len(brake) == 1 and brake[0].endswith("$(WORK)/states/P0$(E)50kPa~law$(E)hertz~seed$(E)1~N$(E)1375"
-                                                   "~W$(E)0.4m~L$(E)4m~jam$(E)hydrostatic/manifest.json")
+def test_each_state_is_jammed_by_its_group_after_the_elastic_state_it_starts_from(tmp_path):
+    """One YADE process per state jams it (when missing) and runs its impacts: the state is a target
+    of its group's rule and of no other; a Brake group waits for the elastic state of its packing."""
+    campaign = load("default")
+    rules = [line for line in make_rules(campaign, tmp_path).splitlines() if " &: " in line]
+    assert len(rules) == len(campaign.states) == 18
+    state = "$(WORK)/states/P0$(E)50kPa~law$(E){}~seed$(E)1~N$(E)1375~W$(E)0.4m~L$(E)4m~jam$(E)hydrostatic/manifest.json"
+    (brake,) = [line for line in rules if state.format("brake") in line.split(" &: ")[0].split()]
+    (elastic,) = [line for line in rules if state.format("hertz") in line.split(" &: ")[0].split()]
+    assert state.format("hertz") in brake.split(" &: ")[1].split()
+    assert not any("manifest.json" in p for p in elastic.split(" &: ")[1].split())
+    runs = [mk_name(f"$(WORK)/runs/{run.key}/summary.json") for run in campaign.groups[
+        "P0=50kPa~law=brake~seed=1~N=1375~W=0.4m~L=4m~jam=hydrostatic"]]
+    assert sorted(brake.split(" &: ")[0].split()) == sorted(runs + [state.format("brake")])
 
 
 def mk_name(path: str) -> str:
@@ -340,12 +350,14 @@ def test_campaign_resumes_only_what_is_unfinished(smoke):
     runs = sorted((work / "runs").glob("*/summary.json"))
     kept, removed = runs[:2]
     stamp = kept.stat().st_mtime
+    state = json.loads((removed.parent / "params.json").read_text())["state_dir"]
+    state_stamp = (Path(state) / "state.yade.gz").stat().st_mtime_ns
     removed.unlink()
     proc = subprocess.run(["make", "--no-print-directory", "campaign", "CAMPAIGN=smoke", f"WORK={work}"],
                           cwd=ROOT, capture_output=True, text=True, timeout=3600)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert removed.exists() and kept.stat().st_mtime == stamp
-    assert "jammed" not in proc.stdout  # the state was reused
+    assert (Path(state) / "state.yade.gz").stat().st_mtime_ns == state_stamp  # the state was reused
     assert json.loads(removed.read_text())["status"] == "ok"
 
 
