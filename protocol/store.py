@@ -74,7 +74,13 @@ def git_revision() -> str:
 
 
 def versions() -> dict:
-    """YADE version (when inside YADE), plugin source hash and git revision."""
+    """YADE version (when inside YADE), plugin source hash and git revision, read once per process:
+    the code it runs is what it loaded (and two git processes cost 9 ms a run)."""
+    return dict(_versions())
+
+
+@functools.lru_cache(maxsize=None)
+def _versions() -> dict:
     try:
         from yade import config
         yade_version = config.version

@@ -207,6 +207,7 @@ void ArrayStep::makeVerletList(std::unordered_map<uint64_t, Contact>& known)
 	std::vector<Contact> next;
 	next.reserve(contacts.size() + 16);
 	const auto keep = [&](Contact c, uint64_t key) {
+		c.marked         = !marked.empty() && marked.count(key); // looked up once a list, not at every record
 		const auto found = known.find(key);
 		if (found != known.end()) {
 			c.history = found->second.history, c.yielded = found->second.yielded, c.touching = found->second.touching;
@@ -340,6 +341,7 @@ void ArrayStep::action()
 	if (!adopted) throw std::logic_error("ArrayStep: adopt() the scene before the first step");
 	if (verletListStale()) {
 		std::unordered_map<uint64_t, Contact> known;
+		known.reserve(contacts.size());
 		for (const auto& c : contacts)
 			if (c.touching || c.history.d_max > 0) known.emplace(pairKey(id1(c), id2(c)), c);
 		makeVerletList(known);
@@ -415,8 +417,10 @@ boost::python::dict ArrayStep::contactArrays() const
 void ArrayStep::markContacts()
 {
 	marked.clear();
-	for (const auto& c : contacts)
+	for (auto& c : contacts) {
+		c.marked = c.touching;
 		if (c.touching) marked.insert(pairKey(id1(c), id2(c)));
+	}
 }
 
 boost::python::dict ArrayStep::contactCounts(Real overlapFraction) const
@@ -426,7 +430,7 @@ boost::python::dict ArrayStep::contactCounts(Real overlapFraction) const
 	for (const auto& c : contacts) {
 		if (!c.touching) continue;
 		++n_;
-		if (!marked.count(pairKey(id1(c), id2(c)))) ++fresh;
+		if (!c.marked) ++fresh;
 		const double diameter = c.j >= 0 ? radius[size_t(c.i)] + radius[size_t(c.j)] : 2 * radius[size_t(c.i)];
 		ratio                 = std::max(ratio, c.d / (overlapFraction * diameter));
 	}

@@ -94,9 +94,10 @@ private:
 		brake_law::History history;
 		double             d = 0, F = 0, kn = 0, nx = 0, ny = 0;
 		bool               touching = false, yielded = false;
+		bool               marked = false; // its pair in `marked`: touching at the last markContacts
 	};
 	std::vector<Contact>         contacts;
-	std::unordered_set<uint64_t> marked;
+	std::unordered_set<uint64_t> marked; // the pairs touching at markContacts (contactCounts' new ones are not)
 	bool                         adopted    = false;
 	double                       skinLength = 0; // the skin of the last Verlet list [m]
 	brake_law::Scales            scales;

@@ -19,6 +19,7 @@ energy balance off, whatever else happened): no number of these is analysed.
 import dataclasses
 import math
 import time
+from typing import NamedTuple
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +46,14 @@ def on_arrays(probe) -> bool:
     """Whether the run steps on ArrayStep, which is its own probe and law, and holds the granules
     until it publishes them to the bodies."""
     return isinstance(probe, wrapper.ArrayStep)
+
+
+class Frame(NamedTuple):
+    """The granules at a record (m, m/s), in body-id order."""
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
 
 
 class Recorder:
@@ -84,29 +93,33 @@ class Recorder:
         the scene is at rest and is recorded as it is."""
         start = time.perf_counter()
         self.publish_walls()
-        pos, vel, force = scene.granule_arrays(self.probe)[:3]
-        x_piston = scene.wall_faces()[0]
-        if during_step:
-            pos = pos - O.dt * vel
-            vel = vel - (0.5 * O.dt / self.mass)[:, None] * force
+        x, y, vx, vy, fx, fy = scene.granule_rows(self.probe)[:6]  # read-only views
+        x_piston = scene.piston_face()
+        if during_step:  # each component as the (n, 2) arrays would give it, element by element
+            x, y = x - O.dt * vx, y - O.dt * vy
+            kick = 0.5 * O.dt / self.mass
+            vx, vy = vx - kick * fx, vy - kick * fy
             x_piston -= O.dt * O.bodies[scene.LEFT].state.vel[0]
-        ke = float(0.5 * np.sum(self.mass * np.sum(vel**2, axis=1)))
+        else:
+            x, y, vx, vy = x.copy(), y.copy(), vx.copy(), vy.copy()
+        ke = float(0.5 * np.sum(self.mass * (vx * vx + vy * vy)))
         row = {"t": O.time - self.t0, "step": O.iter - self.iter0, "dt": O.dt,
                "x_piston": x_piston, "F_piston": -O.forces.f(scene.LEFT)[0], "W": self.probe.work, "KE": ke,
                "U": self.law.elasticEnergy(), "E_p": self.law.totalPlasticDissipation() - self.E_p0,
                **self.probe.contactCounts(self.max_overlap_fraction)}
         for k, v in row.items():
             self.columns[k].append(v)
-        for k, v in (("x", pos[:, 0]), ("y", pos[:, 1]), ("vx", vel[:, 0]), ("vy", vel[:, 1])):
-            self.frames[k].append(v.copy())
-        frame = len(self.columns["t"]) - 1
-        if frame % 10 == 0:
+        frame = Frame(x, y, vx, vy)
+        for k, v in frame._asdict().items():
+            self.frames[k].append(v)
+        frame_index = len(self.columns["t"]) - 1
+        if frame_index % 10 == 0:
             c = self.law.contactArrays()
-            self.snapshots["frame"].append(np.full(len(c["F"]), frame, dtype=np.int32))
+            self.snapshots["frame"].append(np.full(len(c["F"]), frame_index, dtype=np.int32))
             for k, kind in (("id1", np.int32), ("id2", np.int32), ("F", np.float32), ("yielded", bool)):
                 self.snapshots[k].append(np.asarray(c[k], dtype=kind))
         self.seconds += time.perf_counter() - start
-        return row, pos, vel
+        return row, frame
 
     def balance_error(self, row):
         return rules.balance_error(row["W"], row["KE"] - self.KE0, row["U"] - self.U0, row["E_p"])
@@ -214,19 +227,19 @@ class StopRules:
 
     def check(self):
         """Record, then stop the run (after this step) if it is done, past the law or failed."""
-        row, pos, vel = self.recorder.record(during_step=True)
+        row, frame = self.recorder.record(during_step=True)
         err = self.recorder.balance_error(row)
-        finite = bool(np.all(np.isfinite(pos)) and np.all(np.isfinite(vel)))
-        status = self.judge(row, pos, vel, err, finite)
+        finite = all(bool(np.all(np.isfinite(v))) for v in frame)
+        status = self.judge(row, frame, err, finite)
         if status is None:
             if len(self.recorder.columns["t"]) % 20 == 0:
                 self.log(f"impact: t {row['t']:.4g} s, step {row['step']}, W {row['W']:.4g} J, "
-                         f"balance {rules.balance_text(err)}, max v_x {vel[:, 0].max():.3g} m/s")
+                         f"balance {rules.balance_text(err)}, max v_x {frame.vx.max():.3g} m/s")
             return
         self.reason, self.status = self.why(status, row, err, finite), status
         O.stopAtIter = O.iter + 1  # the loop stops when this step ends
 
-    def judge(self, row, pos, vel, err, finite):
+    def judge(self, row, frame, err, finite):
         """rules.judge of one record: None to go on, else the run's status."""
         params = self.params
         # judged once the first impulse is spread over a few steps and W is not round-off of U
@@ -235,7 +248,7 @@ class StopRules:
             unstable=self.probe.maxDtRatio > 1, finite=finite,
             balance_off=balance_judged and not abs(err) <= params.energy_tol,
             overlap_ratio=row["max_overlap_ratio"],
-            front_arrived=bool(np.any(pos[vel[:, 0] > self.v_front, 0] > self.x_right - params.far_zone)),
+            front_arrived=bool(np.any(frame.x[frame.vx > self.v_front] > self.x_right - params.far_zone)),
             time_up=row["t"] >= params.t_max - 0.5 * params.dt)
 
     def why(self, status, row, err, finite) -> str:

@@ -66,13 +66,25 @@ class Granules(NamedTuple):
     radius: np.ndarray  # (n,) m
 
 
+def granule_rows(reader=_READER) -> np.ndarray:
+    """The granules' state as read-only rows (8, n): x, y, vx, vy, fx, fy, mass, radius, read in one
+    C++ pass into one buffer (ImpactProbe.granuleData) rather than by a Python loop over bodies.
+    reader: what holds them, the bodies (through an ImpactProbe) or the array step
+    (ArrayStep.granuleData)."""
+    return np.frombuffer(reader.granuleData(FIRST_GRANULE)).reshape(8, -1)
+
+
 def granule_arrays(reader=_READER) -> Granules:
-    """The granules' state, read in one C++ pass into one buffer (ImpactProbe.granuleData) rather
-    than by a Python loop over bodies; each array its own writable, contiguous copy. reader: what
-    holds them, the bodies (through an ImpactProbe) or the array step (ArrayStep.granuleData)."""
-    rows = np.frombuffer(reader.granuleData(FIRST_GRANULE)).reshape(8, -1)
+    """granule_rows as (n, 2) and (n,) arrays, each its own writable, contiguous copy."""
+    rows = granule_rows(reader)
     return Granules(np.ascontiguousarray(rows[0:2].T), np.ascontiguousarray(rows[2:4].T),
                     np.ascontiguousarray(rows[4:6].T), rows[6].copy(), rows[7].copy())
+
+
+def piston_face() -> float:
+    """x of the left wall's inner face (wall_faces()[0], without the other three)."""
+    body = O.bodies[LEFT]
+    return body.state.pos[0] + body.shape.extents[0]
 
 
 def wall_faces():
