@@ -81,19 +81,23 @@ def granule_arrays(reader=_READER) -> Granules:
                     np.ascontiguousarray(rows[4:6].T), rows[6].copy(), rows[7].copy())
 
 
+#: each wall's body, the axis it faces along and the side of its centre the inner face is on
+_FACES = ((LEFT, 0, +1), (RIGHT, 0, -1), (BOTTOM, 1, +1), (TOP, 1, -1))
+
+
+def _face(wall, axis, side) -> float:
+    body = O.bodies[wall]
+    return body.state.pos[axis] + side * body.shape.extents[axis]
+
+
 def piston_face() -> float:
     """x of the left wall's inner face (wall_faces()[0], without the other three)."""
-    body = O.bodies[LEFT]
-    return body.state.pos[0] + body.shape.extents[0]
+    return _face(*_FACES[0])
 
 
 def wall_faces():
     """Inner face positions: x of the left and right walls, y of the bottom and top walls."""
-    faces = []
-    for wall, axis, side in ((LEFT, 0, +1), (RIGHT, 0, -1), (BOTTOM, 1, +1), (TOP, 1, -1)):
-        body = O.bodies[wall]
-        faces.append(body.state.pos[axis] + side * body.shape.extents[axis])
-    return faces
+    return [_face(*face) for face in _FACES]
 
 
 def wall_stress(depth):
