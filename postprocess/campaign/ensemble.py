@@ -12,6 +12,7 @@ made no speed, say) lowers q_n only; the figures and the report print n beside e
 
 from __future__ import annotations
 
+import math
 import re
 
 import numpy as np
@@ -80,6 +81,14 @@ def measured_columns(summary: pd.DataFrame) -> dict[str, pd.Series]:
         if values is not None and values.notna().any():
             out[name] = values
     return out
+
+
+def sem(values) -> float:
+    """The standard error of the mean of these members: their std (ddof=1) over sqrt(n); NaN with
+    fewer than two, for one packing says nothing about the spread."""
+    values = pd.Series(values, dtype=float)
+    n = len(values)
+    return float(values.std(ddof=1) / math.sqrt(n)) if n >= 2 else math.nan
 
 
 def statistics(values: pd.DataFrame) -> dict[str, float]:

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from postprocess.campaign.ensemble import sem
+
 
 @dataclass(frozen=True)
 class PowerLaw:
@@ -79,5 +81,5 @@ def paired_power_law_fit(x, y, packing, grid=None) -> PowerLaw:
     n = len(exponents)
     if n < 2:
         return PowerLaw(np.nan, np.nan, n * len(nominal), False, n)
-    return PowerLaw(float(np.mean(exponents)), float(np.std(exponents, ddof=1) / np.sqrt(n)),
+    return PowerLaw(float(np.mean(exponents)), sem(exponents),
                     n * len(nominal), False, n)

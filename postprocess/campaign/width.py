@@ -30,7 +30,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from postprocess.campaign.ensemble import usable_mask, with_point_columns
+from postprocess.campaign.ensemble import sem, usable_mask, with_point_columns
 
 #: Standard errors of a difference beyond which a point differs (the scorecard's findings.SIGMAS).
 SIGMAS = 2.0
@@ -109,7 +109,7 @@ def welch(a: pd.Series, b: pd.Series) -> dict:
     scatter at all (both sems 0) is exact: beyond when nonzero, with no chance."""
     na, nb = len(a), len(b)
     diff = float(b.mean() - a.mean())
-    va, vb = (float(x.var(ddof=1)) / len(x) if len(x) >= 2 else math.nan for x in (a, b))
+    va, vb = sem(a) ** 2, sem(b) ** 2
     se = math.sqrt(va + vb)
     if se == 0:
         return {"difference": diff, "se": 0.0, "z": 0.0 if diff == 0 else math.copysign(math.inf, diff),
@@ -139,10 +139,6 @@ def comparisons(summary: pd.DataFrame) -> pd.DataFrame:
                 row["beyond"] = bool(abs(row["z"]) > SIGMAS) if np.isfinite(row["se"]) else math.nan
                 rows.append(row)
     return pd.DataFrame(rows)
-
-
-def sem(x: pd.Series) -> float:
-    return float(x.std(ddof=1) / math.sqrt(len(x))) if len(x) >= 2 else math.nan
 
 
 def at_least(k: int, chances) -> float:

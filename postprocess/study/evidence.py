@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from postprocess.campaign.ensemble import SETTINGS, usable_mask, with_point_columns
+from postprocess.campaign.ensemble import SETTINGS, sem, usable_mask, with_point_columns
 from postprocess.campaign import speed_laws
 from postprocess.campaign.powerlaw import PowerLaw
 
@@ -74,8 +74,7 @@ def over_states(values: pd.Series) -> Measured:
     """The mean of values with its standard error (NaN with fewer than two)."""
     values = values.astype(float).dropna()
     n = len(values)
-    return Measured(float(values.mean()) if n else math.nan,
-                    float(values.std(ddof=1) / math.sqrt(n)) if n >= 2 else math.nan, n)
+    return Measured(float(values.mean()) if n else math.nan, sem(values), n)
 
 
 def kpa(P0: float) -> str:
@@ -202,7 +201,7 @@ class Evidence:
             raise Missing(f"no point at {kpa(P0)} for {a} or {b}")
         each = self.per_packing_ratios(points, a[2], b[2])
         if each is not None:
-            return Measured(float(each.mean()), float(each.std(ddof=1) / math.sqrt(len(each))), len(each))
+            return Measured(float(each.mean()), sem(each), len(each))
         return ratio(self.value(points[0].iloc[0], a[2]), self.value(points[1].iloc[0], b[2]))
 
     def per_packing_ratios(self, points: list[pd.DataFrame], qa: str, qb: str) -> pd.Series | None:
