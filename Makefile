@@ -14,12 +14,13 @@ BUILD        := $(TOP)/build
 # This clone's view of the cached YADE: the same files (symlinked) plus our plugin in its own
 # subfolder of the library directory, where YADE loads every lib*.so at start.
 PREFIX       := $(BUILD)/yade-prefix
-PLUGIN       := $(PREFIX)/$(YADE_LIBDIR)/brake/libBrake.so
-PROBE        := $(PREFIX)/$(YADE_LIBDIR)/brake/libImpactProbe.so
-GEOM         := $(PREFIX)/$(YADE_LIBDIR)/brake/libNormalScGeom.so
-NEWTON       := $(PREFIX)/$(YADE_LIBDIR)/brake/libSphereNewtonIntegrator.so
-PREFETCH     := $(PREFIX)/$(YADE_LIBDIR)/brake/libInteractionPrefetch.so
-ARRAYSTEP    := $(PREFIX)/$(YADE_LIBDIR)/brake/libArrayStep.so
+# two libraries, each one translation unit of its folder's sources: the contact law (Brake's law and
+# its frictionless geometry) and the impact's engines (probe, integrator, prefetch, array step)
+LAW_LIB      := $(PREFIX)/$(YADE_LIBDIR)/brake/libBrakeLaw.so
+ENGINES_LIB  := $(PREFIX)/$(YADE_LIBDIR)/brake/libImpactEngines.so
+LAW_SOURCES  := contact_law/Brake.cpp contact_law/NormalScGeom.cpp
+ENGINE_SOURCES := yade_scripts/ImpactProbe.cpp yade_scripts/SphereNewtonIntegrator.cpp \
+                  yade_scripts/InteractionPrefetch.cpp yade_scripts/ArrayStep.cpp
 DEFAULTS_HPP := $(BUILD)/include/BrakeDefaults.hpp
 # LAMMPS, built with Brake's law (contact_law/lammps/) into the same cache, linked into build/lammps/
 LAMMPS_ROOT  := $(YADE_CACHE)/lammps-20250204
@@ -39,7 +40,7 @@ export SHOCK_WORKDIR := $(abspath $(WORK))
 .PHONY: help setup deps yade lammps plugin test clean campaign campaign-runs progress batch-table slurm crosscheck large benchmark accuracy movie movies
 .DELETE_ON_ERROR:
 
-# YADE, then the six small libraries side by side (55 s each on one core), in a make of their own
+# YADE, then its two libraries side by side (about 65 s each), in a make of their own
 setup: deps
 	@$(MAKE) --no-print-directory --silent -j$(JOBS) DEPS_CHECKED=1 yade plugin bin/yade bin/yade-batch
 	@$(MAKE) --no-print-directory --silent DEPS_CHECKED=1 lammps
@@ -56,7 +57,7 @@ $(YADE_STAMP): setup/build_yade.sh setup/yade_sources.py | deps
 lammps: $(LMP)
 
 # the script decides whether the cached build matches its configuration and the law's sources
-$(LAMMPS_STAMP): setup/build_lammps.sh $(LAMMPS_LAW) | deps
+$(LAMMPS_STAMP): setup/build_lammps.sh setup/lammps_styles.py $(LAMMPS_LAW) | deps
 	@setup/build_lammps.sh "$(YADE_CACHE)" "$(TOP)/contact_law/lammps" "$(TOP)/$(LAW_HEADER)"
 
 $(LMP): $(LAMMPS_STAMP)
@@ -72,28 +73,16 @@ $(DEFAULTS_HPP): contact_law/materials/brass260.json contact_law/__main__.py con
 	@mkdir -p $(dir $@)
 	@$(PYTHON) -m contact_law cxx-defaults > $@
 
-$(PLUGIN): contact_law/Brake.cpp contact_law/Brake.hpp $(LAW_HEADER) $(DEFAULTS_HPP) $(PREFIX)/.mirrored setup/build_plugin.sh
-	@setup/build_plugin.sh $(YADE_ROOT)/build $@ contact_law/Brake.cpp $(TOP)/contact_law $(BUILD)/include
+$(LAW_LIB): $(LAW_SOURCES) $(LAW_SOURCES:.cpp=.hpp) $(LAW_HEADER) $(DEFAULTS_HPP) $(PREFIX)/.mirrored setup/build_plugin.sh
+	@setup/build_plugin.sh $(YADE_ROOT)/build $@ $(LAW_SOURCES) $(TOP)/contact_law $(BUILD)/include
 
-$(PROBE): yade_scripts/ImpactProbe.cpp yade_scripts/ImpactProbe.hpp $(PREFIX)/.mirrored setup/build_plugin.sh
-	@setup/build_plugin.sh $(YADE_ROOT)/build $@ yade_scripts/ImpactProbe.cpp $(TOP)/yade_scripts
+# the array step carries the law's arithmetic (brake_law.hpp) for its own contacts
+$(ENGINES_LIB): $(ENGINE_SOURCES) $(ENGINE_SOURCES:.cpp=.hpp) yade_scripts/PairKey.hpp $(LAW_HEADER) $(PREFIX)/.mirrored setup/build_plugin.sh
+	@setup/build_plugin.sh $(YADE_ROOT)/build $@ $(ENGINE_SOURCES) $(TOP)/yade_scripts $(TOP)/contact_law
 
-# the lean step: the frictionless contact geometry and the integrator the scenes use
-$(GEOM): contact_law/NormalScGeom.cpp contact_law/NormalScGeom.hpp $(PREFIX)/.mirrored setup/build_plugin.sh
-	@setup/build_plugin.sh $(YADE_ROOT)/build $@ contact_law/NormalScGeom.cpp $(TOP)/contact_law
-
-$(NEWTON): yade_scripts/SphereNewtonIntegrator.cpp yade_scripts/SphereNewtonIntegrator.hpp $(PREFIX)/.mirrored setup/build_plugin.sh
-	@setup/build_plugin.sh $(YADE_ROOT)/build $@ yade_scripts/SphereNewtonIntegrator.cpp $(TOP)/yade_scripts
-
-# the interaction loop's prefetch of the memory it reads next (the step's cost on large channels)
-$(PREFETCH): yade_scripts/InteractionPrefetch.cpp yade_scripts/InteractionPrefetch.hpp $(PREFIX)/.mirrored setup/build_plugin.sh
-	@setup/build_plugin.sh $(YADE_ROOT)/build $@ yade_scripts/InteractionPrefetch.cpp $(TOP)/yade_scripts
-
-# the impact's whole step on arrays (the cost per granule that does not grow with the channel)
-$(ARRAYSTEP): yade_scripts/ArrayStep.cpp yade_scripts/ArrayStep.hpp $(LAW_HEADER) $(PREFIX)/.mirrored setup/build_plugin.sh
-	@setup/build_plugin.sh $(YADE_ROOT)/build $@ yade_scripts/ArrayStep.cpp $(TOP)/yade_scripts $(TOP)/contact_law
-
-plugin: $(PLUGIN) $(PROBE) $(GEOM) $(NEWTON) $(PREFETCH) $(ARRAYSTEP)
+# YADE loads every lib*.so of the folder: a library of an earlier layout would define classes twice
+plugin: $(LAW_LIB) $(ENGINES_LIB)
+	@find $(dir $(LAW_LIB)) -maxdepth 1 -name 'lib*.so' $(foreach lib,$^,! -path $(lib)) -print -delete
 
 # yade-batch runs its jobs through bin/yade (so they start without servers too; --executable overrides)
 bin/yade bin/yade-batch: setup/launcher.sh.in Makefile
@@ -167,7 +156,7 @@ help:
 	@cat setup/targets.md
 
 test: setup
-	$(PYTHON) -m pytest tests $(PYTEST_ARGS)
+	$(PYTHON) -m pytest -n $(JOBS) --dist loadgroup tests $(PYTEST_ARGS)
 
 clean:
 	rm -rf $(BUILD) bin

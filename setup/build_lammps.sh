@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Fetch LAMMPS's source from Debian, verify it, add Brake's law (contact_law/lammps/ and the arithmetic
-# it shares with the YADE plugin, contact_law/brake_law.hpp), build lmp with the GRANULAR package and
-# MPI only, install it into the cache.
+# Fetch LAMMPS's source from Debian, verify it, keep only the styles the project uses
+# (setup/lammps_styles.py), add Brake's law (contact_law/lammps/ and the arithmetic it shares with the
+# YADE plugin, contact_law/brake_law.hpp), build lmp with the GRANULAR package and MPI only, install
+# it into the cache.
 #   usage: build_lammps.sh CACHE_DIR LAW_DIR LAW_HEADER     (CACHE_DIR/lammps-VERSION/{src,build,install})
 # Idempotent: an install whose stamp matches this configuration and the law's sources is left alone;
 # a changed law recompiles only its own files (ccache keeps the rest).
@@ -21,7 +22,9 @@ cmake_options=(-DCMAKE_BUILD_TYPE=Release -DBUILD_MPI=yes -DBUILD_OMP=no -DPKG_G
 root=$cache/lammps-$version
 stamp=$root/install/.setup-complete
 law_files=("$law"/*.h "$law"/*.cpp "$law_header")
-config="version=$version sha256=$sha256 options=${cmake_options[*]} law=$(cat "${law_files[@]}" | sha256sum | cut -d' ' -f1)"
+chooser=$(dirname "$0")/lammps_styles.py
+styles=$(sha256sum "$chooser" | cut -d' ' -f1)
+config="version=$version sha256=$sha256 options=${cmake_options[*]} styles=$styles law=$(cat "${law_files[@]}" | sha256sum | cut -d' ' -f1)"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$config" ]; then
     echo "setup: LAMMPS $version (with Brake's law) already built in $root/install"
     exit 0
@@ -31,12 +34,15 @@ mkdir -p "$root"
 # 1. the source: Debian trixie's orig tarball, verified (setup/fetch_debian_source.sh)
 "$(dirname "$0")/fetch_debian_source.sh" lammps "$debian_version" "$tarball" "$sha256" "$root"
 
-if [ ! -f "$root/src/.unpacked-$sha256" ]; then
+# the tree as unpacked, less the styles the project does not use: a changed choice unpacks it again
+if [ ! -f "$root/src/.unpacked-$sha256-$styles" ]; then
     echo "setup: unpacking $tarball"
     rm -rf "$root/src" && mkdir -p "$root/src"
     tar -xJf "$root/$tarball" -C "$root/src" --strip-components=1 --exclude='*/doc' --exclude='*/examples' \
         --exclude='*/potentials' --exclude='*/bench' --exclude='*/unittest'
-    touch "$root/src/.unpacked-$sha256"
+    /usr/bin/python3 "$chooser" "$root/src/src" > "$root/src/unused-styles.txt"
+    (cd "$root/src/src" && xargs rm -f < "$root/src/unused-styles.txt")
+    touch "$root/src/.unpacked-$sha256-$styles"
 fi
 
 # 2. the law joins the GRANULAR package's sources (its style headers register it; its shared header

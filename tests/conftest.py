@@ -35,6 +35,13 @@ def run_driver(tmp_path_factory, driver, *experiments, threads=1):
     return json.loads(out.read_text())
 
 
+def write(root, name, text=""):
+    """A file of a synthetic source tree (root/name), its folders made."""
+    path = root / name
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+
+
 def synthetic_state_dir(directory, length, width):
     """A state directory with what the runs read of it: network.npz with the walls' faces
     (x_left, x_right, y_bottom, y_top) of a jammed channel length x width."""
@@ -51,6 +58,19 @@ def synthetic_run_dir(directory, width, u_p, jammed_width=None, **series):
     params = {"state": {"channel": {"width": width, "d_big": 0.04}}, "impact": {"u_p": u_p}, "state_dir": str(state)}
     (directory / "params.json").write_text(json.dumps(params))
     return directory
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config, items):
+    """Over several processes (pytest-xdist, `--dist loadgroup`, as `make test` runs), a test file
+    stays on one process, so its module fixtures are made once; the files that use the smoke
+    campaign share one process, so the campaign is made once."""
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    sharing = {item.module.__name__ for item in items if "smoke" in item.fixturenames}
+    for item in items:
+        module = item.module.__name__
+        item.add_marker(pytest.mark.xdist_group("smoke" if module in sharing else module))
 
 
 @pytest.fixture(scope="session")

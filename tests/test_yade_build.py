@@ -7,19 +7,13 @@ from pathlib import Path
 
 import pytest
 
-from conftest import DRIVERS, ROOT, run_yade
+from conftest import DRIVERS, ROOT, run_yade, write
 
 spec = importlib.util.spec_from_file_location("yade_sources", ROOT / "setup" / "yade_sources.py")
 yade_sources = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(yade_sources)
 
 PROJECT_CPP = sorted(p for d in ("contact_law", "yade_scripts") for p in (ROOT / d).glob("*.[ch]pp"))
-
-
-def write(root, name, text=""):
-    path = root / name
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
 
 
 def test_the_closure_keeps_what_is_included_and_deletes_the_rest(tmp_path):

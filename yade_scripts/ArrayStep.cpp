@@ -4,6 +4,7 @@
 // round-off (tests/test_array_step.py).
 
 #include "ArrayStep.hpp"
+#include "PairKey.hpp"
 #include <core/Omega.hpp>
 #include <core/Scene.hpp>
 #include <pkg/common/Box.hpp>
@@ -21,11 +22,6 @@ YADE_PLUGIN((ArrayStep));
 CREATE_LOGGER(ArrayStep);
 
 namespace {
-	uint64_t pairKey(Body::id_t a, Body::id_t b)
-	{
-		if (a > b) std::swap(a, b);
-		return (uint64_t(uint32_t(a)) << 32) | uint32_t(b);
-	}
 	[[noreturn]] void refuse(const std::string& what) { throw std::invalid_argument("ArrayStep.adopt: " + what); }
 	// an attribute of a plugin's class (BrakeMat, BrakePhys), read by name: this library does not
 	// link the plugin's

@@ -1,6 +1,7 @@
 // See ImpactProbe.hpp.
 
 #include "ImpactProbe.hpp"
+#include "PairKey.hpp"
 #include <core/Omega.hpp>
 #include <core/Scene.hpp>
 #include <pkg/common/NormShearPhys.hpp>
@@ -61,11 +62,6 @@ void ImpactProbe::resetStability()
 }
 
 namespace {
-	uint64_t pairKey(Body::id_t a, Body::id_t b)
-	{
-		if (a > b) std::swap(a, b);
-		return (uint64_t(uint32_t(a)) << 32) | uint32_t(b);
-	}
 	// a sphere's radius, infinite for any other shape (a wall)
 	Real radiusOf(const Body* b)
 	{
