@@ -48,5 +48,7 @@ def network_speeds(network, material, first_granule=FIRST_GRANULE):
     n_x = n["contact_nx"][between]
     M = float(np.sum(n["mass"]))
     c_sound = liao_chan_speed(n["contact_kn"][between], l, n_x, M)
-    K_max = np.array([k_max(Pair.of(material, a, b)) for a, b in zip(r[i], r[j])])
+    # K_max of each pair of radii once (a bidisperse packing has three, over thousands of contacts)
+    radii, pair_of = np.unique(np.stack([r[i], r[j]], axis=1), axis=0, return_inverse=True)
+    K_max = np.array([k_max(Pair.of(material, a, b)) for a, b in radii])[pair_of.reshape(-1)]
     return c_sound, liao_chan_speed(K_max, l, n_x, M)
