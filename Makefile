@@ -82,7 +82,7 @@ $(ENGINES_LIB): $(ENGINE_SOURCES) $(ENGINE_SOURCES:.cpp=.hpp) yade_scripts/PairK
 
 # YADE loads every lib*.so of the folder: a library of an earlier layout would define classes twice
 plugin: $(LAW_LIB) $(ENGINES_LIB)
-	@find $(dir $(LAW_LIB)) -maxdepth 1 -name 'lib*.so' $(foreach lib,$^,! -path $(lib)) -print -delete
+	@find $(dir $(LAW_LIB)) -maxdepth 1 -name 'lib*.so' $(foreach lib,$^,! -name $(notdir $(lib))) -print -delete
 
 # yade-batch runs its jobs through bin/yade (so they start without servers too; --executable overrides)
 bin/yade bin/yade-batch: setup/launcher.sh.in Makefile

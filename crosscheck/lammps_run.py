@@ -63,7 +63,7 @@ def require_lammps(program: str) -> Path:
 
 def origin_of(yade_run_dir: Path) -> str:
     """What a LAMMPS twin of a YADE run is made from: that run's summary and this LAMMPS build
-    (its stamp: version, options and the law's sources), as one SHA-256."""
+    (its stamp: version, options, the choice of styles and the law's sources), as one SHA-256."""
     stamp = lammps_binary().resolve().parent.parent / ".setup-complete"
     text = (yade_run_dir / "summary.json").read_bytes() + (stamp.read_bytes() if stamp.exists() else b"")
     return hashlib.sha256(text).hexdigest()

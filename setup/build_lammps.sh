@@ -8,7 +8,7 @@
 # a changed law recompiles only its own files (ccache keeps the rest).
 set -euo pipefail
 usage="usage: build_lammps.sh CACHE_DIR LAW_DIR LAW_HEADER"
-cache=${1:?$usage}
+cache=$(realpath -m "${1:?$usage}")
 law=${2:?$usage}
 law_header=${3:?$usage}
 version=20250204
@@ -40,6 +40,7 @@ if [ ! -f "$root/src/.unpacked-$sha256-$styles" ]; then
     rm -rf "$root/src" && mkdir -p "$root/src"
     tar -xJf "$root/$tarball" -C "$root/src" --strip-components=1 --exclude='*/doc' --exclude='*/examples' \
         --exclude='*/potentials' --exclude='*/bench' --exclude='*/unittest'
+    cp "${law_files[@]}" "$root/src/src/GRANULAR/"  # first, so that what the law includes is kept
     /usr/bin/python3 "$chooser" "$root/src/src" > "$root/src/unused-styles.txt"
     (cd "$root/src/src" && xargs rm -f < "$root/src/unused-styles.txt")
     touch "$root/src/.unpacked-$sha256-$styles"

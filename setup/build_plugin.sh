@@ -35,7 +35,8 @@ mkdir -p "$(dirname "$out")"
 src=${sources[0]}
 if [ ${#sources[@]} -gt 1 ]; then
     src=${out%.so}-unity.cpp
-    printf '#include "%s"\n' "${sources[@]}" > "$src.tmp.$$" && mv "$src.tmp.$$" "$src"
+    printf '#include "%s"\n' "${sources[@]}" > "$src.tmp.$$"
+    mv "$src.tmp.$$" "$src"
 fi
 tmp=$out.tmp.$$
 # shellcheck disable=SC2086  # the generated fields are whitespace-separated lists

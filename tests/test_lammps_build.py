@@ -2,7 +2,6 @@
 the styles named and whatever a kept file includes, and every style the project's inputs name is kept."""
 
 import importlib.util
-import re
 from itertools import product
 
 import numpy as np
@@ -67,11 +66,12 @@ def test_every_style_the_projects_inputs_name_is_kept():
     assert not missing, f"styles the inputs name that setup/lammps_styles.py deletes: {sorted(missing)}"
 
 
-def test_the_built_lammps_deleted_no_style_it_keeps():
-    """The cached build's list of deleted files names no file of a kept style."""
-    built = ROOT / "build" / "lammps" / "lmp"
-    deleted = (built.resolve().parents[2] / "src" / "unused-styles.txt").read_text().split()
-    prefix = {"Command": "", "Minimize": "min_"}  # a style's file: fix_nve_sphere for the fix nve/sphere
-    kept = {prefix.get(kind, kind.lower() + "_") + name.lower().replace("/", "_")
-            for kind, names in lammps_styles.KEPT.items() for name in names}
-    assert deleted and not {re.sub(r"^GRANULAR/|\.(h|cpp)$", "", f) for f in deleted} & kept
+def test_every_kept_style_is_registered_in_the_built_tree():
+    """Each name of KEPT is a style a header of the cached, chosen tree registers: a misspelt or
+    renamed style would keep nothing and leave its input to fail."""
+    src = (ROOT / "build" / "lammps" / "lmp").resolve().parents[2] / "src" / "src"
+    registered = {found for folder in lammps_styles.FOLDERS for header in (src / folder).glob("*.h")
+                  for found in lammps_styles.STYLE.findall(header.read_text(errors="replace"))}
+    assert len(registered) > 100  # the tree was read
+    missing = {(kind, name) for kind, names in lammps_styles.KEPT.items() for name in names} - registered
+    assert not missing, f"kept by setup/lammps_styles.py but registered by no header: {sorted(missing)}"

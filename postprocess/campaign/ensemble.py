@@ -84,9 +84,9 @@ def measured_columns(summary: pd.DataFrame) -> dict[str, pd.Series]:
 
 
 def sem(values) -> float:
-    """The standard error of the mean of these members: their std (ddof=1) over sqrt(n); NaN with
-    fewer than two, for one packing says nothing about the spread."""
-    values = pd.Series(values, dtype=float)
+    """The standard error of the mean of these members: their std (ddof=1) over sqrt(n), n the
+    members with a number; NaN with fewer than two, for one packing says nothing about the spread."""
+    values = pd.Series(values, dtype=float).dropna()
     n = len(values)
     return float(values.std(ddof=1) / math.sqrt(n)) if n >= 2 else math.nan
 
