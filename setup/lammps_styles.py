@@ -52,24 +52,22 @@ def sources(src: Path) -> dict[str, list[Path]]:
 def unused(src: Path) -> set[str]:
     """The styles whose every registered name is of a trimmed kind and not kept, less any a kept file
     includes (directly or through others)."""
-    files = sources(src)
+    texts = {stem: [(p.suffix, p.read_text(errors="replace")) for p in paths] for stem, paths in sources(src).items()}
     drop = set()
-    for stem, paths in files.items():
-        names = [n for p in paths if p.suffix == ".h" for n in STYLE.findall(p.read_text(errors="replace"))]
+    for stem, files in texts.items():
+        names = [n for suffix, text in files if suffix == ".h" for n in STYLE.findall(text)]
         if names and all(kind in TRIMMED and name not in KEPT.get(kind, ()) for kind, name in names):
             drop.add(stem)
+    # what each file includes, as stems of the tree (an include resolves beside its file, then in src/)
+    includes = {}
+    for stem, files in texts.items():
+        folder = f"{Path(stem).parent}/".removeprefix("./")
+        includes[stem] = {c for _, text in files for i in INCLUDE.findall(text) for c in (i, folder + i)}
     changed = True
     while changed:
-        changed = False
-        for stem, paths in files.items():
-            if stem in drop:
-                continue
-            folder = f"{Path(stem).parent}/".removeprefix("./")
-            for included in (i for p in paths for i in INCLUDE.findall(p.read_text(errors="replace"))):
-                for candidate in (included, folder + included):
-                    if candidate in drop:
-                        drop.discard(candidate)
-                        changed = True
+        kept_includes = set().union(*(includes[stem] for stem in texts if stem not in drop))
+        changed = bool(drop & kept_includes)
+        drop -= kept_includes
     return drop
 
 
