@@ -1,6 +1,7 @@
 """One run of the study on a small channel (0.4 m x 0.8 m, 275 granules), through yade_scripts/run.py:
 jamming, the impact, its energy balance, the stop rule, the blow-up detector, cached states, bad input."""
 
+import importlib.metadata
 import json
 import os
 import shutil
@@ -11,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import DRIVERS, ROOT, YADE
+from conftest import DRIVERS, ROOT, YADE, run_yade
 from protocol.params import Channel, JamParams
 from protocol.study import FIRST_GRANULE
 from protocol.rules import EXIT_CODES, rest_speed_limit
@@ -373,3 +374,25 @@ def test_records_are_taken_at_one_instant_so_the_balance_converges_at_second_ord
         assert np.allclose(np.diff(series["t"]), 2e-5, rtol=1e-9)  # records every interval, at t = k * interval
     assert worst[2e-6] < 4e-4
     assert worst[2e-6] / worst[5e-7] > 8  # (2e-6 / 5e-7)^2 = 16 for second order, 4 for first
+
+
+def test_a_script_run_with_x_starts_without_ipython_and_imports_the_real_one(tmp_path):
+    """YADE imports IPython and builds its shell at start, which a script run with -x never uses;
+    the project's start leaves both out, yet the script's own `import IPython` is the real package
+    and YADE has read its true version."""
+    out = tmp_path / "seen.json"
+    run_yade(DRIVERS / "ipython_seen.py", out)
+    seen = json.loads(out.read_text())
+    version = importlib.metadata.version("ipython")
+    assert seen["before"] == []
+    assert seen["file"].endswith("IPython/__init__.py") and seen["version"] == version
+    assert seen["shell"] == "IPython.terminal.embed.InteractiveShellEmbed"
+    major, minor = version.split(".")[:2]
+    assert seen["yade_sees"] == int(major) * 100 + int(minor)
+
+
+def test_yade_without_x_gives_the_ipython_prompt(tmp_path):
+    """Without -x, the prompt is IPython's: a line typed in is evaluated there."""
+    proc = subprocess.run([str(YADE), "-n", "-j1"], cwd=ROOT, input="print(6 * 7)\nexit()\n",
+                          capture_output=True, text=True, timeout=300)
+    assert "In [1]: 42" in proc.stdout, proc.stdout[-2000:] + proc.stderr[-2000:]
