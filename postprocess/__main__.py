@@ -5,8 +5,10 @@ export RUN_DIR --to ovito|vtk, movie RUN_DIR, movies NAME (each has its own --he
 A bad campaign file or a full disk ends with one line and exit status 1."""
 
 import argparse
+import multiprocessing
 import os
 import sys
+from concurrent.futures import ProcessPoolExecutor
 
 from campaigns.grid import CampaignError, load
 from postprocess.report import movies
@@ -16,6 +18,15 @@ from protocol.store import WORK, disk_full, no_space
 
 #: commands with options of their own: a run for OVITO or ParaView, its movie, a campaign's movies
 VIEWERS = {"export": export.main, "movie": movie.main, "movies": movies.main}
+
+
+def scorecards(out, states_dir) -> list:
+    """The study's findings beside our numbers (findings.md) and, for a campaign run at several
+    channel widths, every quantity across them (width.md): the paths written."""
+    from postprocess.report.findings_md import write_findings
+    from postprocess.report.width_md import write_width
+    findings, widths = write_findings(out, states_dir), write_width(out)
+    return [findings] + ([widths] if widths is not None else [])
 
 
 def cli(argv=None) -> int:
@@ -56,16 +67,16 @@ def main(argv=None):
     out = Path(a.out) if a.out else WORK / "results" / campaign.name
     table = summarise(campaign, Path(a.runs), Path(a.states), out, jobs=a.jobs)
     print(f"postprocess: {out / 'summary.csv'} ({len(table)} runs)")
-    if a.command in ("all", "findings"):  # the study's findings beside our numbers: findings.md
-        from postprocess.report.findings_md import write_findings
-        print(f"postprocess: {write_findings(out, Path(a.states))}")
-        from postprocess.report.width_md import write_width
-        widths = write_width(out)  # a campaign run at several channel widths: every quantity across them
-        if widths is not None:
-            print(f"postprocess: {widths}")
-    if a.command == "all":  # the report takes in findings.md
-        figures = all_figures(table, Path(a.runs), Path(a.states), out)
-        report = write_report(campaign, table, figures, out)
+    if a.command == "findings":
+        for path in scorecards(out, Path(a.states)):
+            print(f"postprocess: {path}")
+    if a.command == "all":  # the scorecards in a second process while the figures are drawn
+        with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+            cards = pool.submit(scorecards, out, Path(a.states))
+            figures = all_figures(table, Path(a.runs), Path(a.states), out)
+            for path in cards.result():
+                print(f"postprocess: {path}")
+        report = write_report(campaign, table, figures, out)  # it takes in findings.md
         print(f"postprocess: {len(figures) // 2} figures and {report}")
     if a.command == "regime":  # the weak-to-strong crossover: fig_crossover.png/pdf and regime.md
         from postprocess.report.regime import write_regime

@@ -13,6 +13,7 @@ the granules of the frames. SI units throughout.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -40,16 +41,29 @@ class Contacts:
         return (self.id1 < FIRST_GRANULE) | (self.id2 < FIRST_GRANULE)
 
 
-class Series(dict):
-    """The arrays of series.npz by name; a missing one is named with its file."""
+class Series(Mapping):
+    """The arrays of series.npz by name, each read when first asked for (a summary row reads 45% of
+    a run's bytes: not y, vy or the contact snapshots); a missing one is named with its file."""
 
     def __init__(self, path: Path):
-        with np.load(path) as arrays:
-            super().__init__((k, arrays[k]) for k in arrays.files)
         self.path = path
+        with np.load(path) as arrays:
+            self._names = tuple(arrays.files)
+        self._read: dict[str, np.ndarray] = {}
 
-    def __missing__(self, key):
-        raise KeyError(f"{self.path}: no array {key!r}")
+    def __getitem__(self, key):
+        if key not in self._read:
+            if key not in self._names:
+                raise KeyError(f"{self.path}: no array {key!r}")
+            with np.load(self.path) as arrays:
+                self._read[key] = arrays[key]
+        return self._read[key]
+
+    def __iter__(self):
+        return iter(self._names)
+
+    def __len__(self):
+        return len(self._names)
 
 
 def _read_json(path: Path) -> dict:
@@ -79,7 +93,7 @@ class RunDirectory:
 
     @cached_property
     def series(self) -> Series:
-        """Every array of series.npz, read once."""
+        """The arrays of series.npz, each read once, when first asked for."""
         return Series(self.directory / "series.npz")
 
     @property
