@@ -11,11 +11,15 @@ tarball=yade_${version}.orig.tar.bz2
 # No boost::log: its headers are in every source, and YADE compiles each source that makes a logger
 # of its own outside the unity batches; without it LOG_WARN and LOG_ERROR still print.
 cmake_options=(-DDISABLE_ALL=ON -DENABLE_OPENMP=ON -DENABLE_LOGGER=OFF -DCMAKE_BUILD_TYPE=Release)
-# How fast YADE builds, not what it is: YADE's documented unity build (sources compiled in batches
-# of 18, sharing the parse of the boost and Eigen headers) took 944 s instead of 2,685 s on 2 cores
-# and gives bitwise the same runs and the same steps/s (README, "Set-up"), so it stays out of the
-# stamp: a cache built without it is kept.
-build_speed_options=(-DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=18)
+# How fast YADE builds, not what it is, so out of the stamp (a cache built without them is kept):
+# - YADE's documented unity build, each target's sources compiled as one translation unit that
+#   parses the Boost and Eigen headers once (batches of 18 took 944 s instead of 2,685 s on 2 cores;
+#   one batch a target, which joins YADE's core's two, 0.70 of their compiler time);
+# - YADE's Python modules and its preprocessing library at -O1 (setup/yade_light_targets.cmake);
+# - ccache in depend mode (below): on a miss it compiles without preprocessing the source first.
+# Each gave bitwise the same runs (docs/setup.md, Measured).
+build_speed_options=(-DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=0
+                     -DCMAKE_PROJECT_INCLUDE="$(cd "$(dirname "$0")" && pwd)/yade_light_targets.cmake")
 
 # Only the plugins the project's scenes use (setup/yade_sources.py chooses them): part of what YADE
 # is, so the chooser's hash is in the stamp.
@@ -44,9 +48,9 @@ printf 'from . import wrapper  # noqa: F401 (docstrings of unbuilt classes remov
 # 2. configure and build. Debian's python3 first on PATH: the default python3 here may be a pyenv one
 #    without the Debian packages, and YADE's CMake would pick it.
 export PATH=/usr/sbin:/usr/bin:/sbin:/bin
-export CCACHE_DIR=$cache/ccache CCACHE_MAXSIZE=5G CCACHE_BASEDIR=$root
+export CCACHE_DIR=$cache/ccache CCACHE_MAXSIZE=5G CCACHE_BASEDIR=$root CCACHE_DEPEND=1
 jobs=${JOBS:-$(nproc)}
-echo "setup: building YADE $version with $jobs jobs (about 10 min on 2 cores; logs in $root/build)"
+echo "setup: building YADE $version with $jobs jobs (about 4-10 min on 2 cores; logs in $root/build)"
 mkdir -p "$root/build"
 cmake -S "$root/src" -B "$root/build" -DCMAKE_INSTALL_PREFIX="$root/install" \
       -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \

@@ -3,6 +3,7 @@
 
 import importlib.util
 import re
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -81,3 +82,25 @@ def test_the_built_yade_has_every_class_the_project_names(tmp_path):
     out = tmp_path / "missing.txt"
     run_yade(DRIVERS / "classes.py", out, *names)
     assert out.read_text() == "", f"not in the built YADE: {out.read_text()}"
+
+
+def test_yade_python_modules_and_preprocessing_compile_at_O1_and_the_rest_as_configured(tmp_path):
+    """setup/yade_light_targets.cmake, on a tree shaped like YADE's (targets at the top and in py/):
+    -O1 comes after the release flags for py/'s modules and pre_dem, and nowhere else."""
+    names = {"": ("yade", "pkg_dem", "pkg_common", "pre_dem"), "py/": ("wrapper", "_minieigenHP")}
+    lines = ["cmake_minimum_required(VERSION 3.19)", "project(ShapedLikeYade CXX)",
+             'file(WRITE "${CMAKE_BINARY_DIR}/empty.cpp" "")', "add_subdirectory(py)"]
+    lines += [f'add_library({t} SHARED "${{CMAKE_BINARY_DIR}}/empty.cpp")' for t in names[""]]
+    write(tmp_path, "src/CMakeLists.txt", "\n".join(lines) + "\n")
+    write(tmp_path, "src/py/CMakeLists.txt", "".join(
+        f'add_library({t} SHARED "${{CMAKE_BINARY_DIR}}/empty.cpp")\n' for t in names["py/"]))
+    subprocess.run(["cmake", "-S", tmp_path / "src", "-B", tmp_path / "build", "-DCMAKE_BUILD_TYPE=Release",
+                    f"-DCMAKE_PROJECT_INCLUDE={ROOT / 'setup' / 'yade_light_targets.cmake'}"],
+                   check=True, capture_output=True)
+    for folder, targets in names.items():
+        for target in targets:
+            flags = re.search(r"^CXX_FLAGS = (.*)$", (tmp_path / "build" / folder / "CMakeFiles" / f"{target}.dir"
+                                                       / "flags.make").read_text(), re.M).group(1).split()
+            levels = [f for f in flags if f.startswith("-O")]
+            light = folder == "py/" or target == "pre_dem"
+            assert levels == (["-O3", "-O1"] if light else ["-O3"]), f"{target}: {levels}"
