@@ -11,7 +11,8 @@ The states: the study's jammed Brake state, and for the larger channels copies o
 or across the channel (benchmarks/tiled_state.py: mirrored copies, relaxed briefly), which are
 made in seconds where jamming 5,500 granules takes minutes. The jamming column is what
 `yade_scripts/run.py --jam_only` costs for a fresh state of that channel, up to --jam-up-to
-granules (jamming grows faster than N), with its exponent (jam time ~ N^b) per shape. Writes
+granules (jamming grows faster than N), with its exponent (jam time ~ N^b) per shape, split into
+the minimiser's energy evaluations and their cost, each with its own exponent. Writes
 results/benchmark/scaling.{csv,md,png}; --from-csv redraws the table and figure of a run's csv.
 
     python3 -m benchmarks.scaling [--repeats 3] [--jam-up-to 5500] [--from-csv results/benchmark/scaling.csv]
@@ -78,7 +79,11 @@ def jam(channel: Channel, states: Path) -> dict:
     elastic = JamParams(P0=P0, law="hertz", channel=channel)
     report = json.loads((states / elastic.key / "manifest.json").read_text())["report"]
     return {"jam_s": wall, "jam_rss_mb": rss, "minimisation_s": report.get("minimisation_time_s"),
-            "state": states / JamParams(P0=P0, law="brake", channel=channel).key}
+            "evaluations": report["minimisation"].get("evaluations"), "state": states / JamParams(P0=P0, law="brake", channel=channel).key}
+
+
+#: what a fresh jam reports (the minimiser's energy evaluations: the iterations and their line searches)
+JAM_COLUMNS = ("jam_s", "jam_rss_mb", "minimisation_s", "evaluations")
 
 
 def tile(source: Path, nx, ny, out: Path) -> Path:
@@ -116,7 +121,7 @@ def measure(repeats, jam_up_to):
             row = {"shape": shape, "width": ch.width, "length": ch.length, "granules": ch.n_granules,
                    "state": "jammed" if (nx, ny) == (1, 1) else f"{nx} x {ny} tiled copies"}
             if (nx, ny) == (1, 1):
-                row.update({k: base[k] for k in ("jam_s", "jam_rss_mb", "minimisation_s")})
+                row.update({k: base[k] for k in JAM_COLUMNS})
                 state = base["state"]
             else:
                 if ch.n_granules <= jam_up_to:
@@ -164,13 +169,24 @@ def exponent(table, shape, column):
 
 
 def jam_exponent(table, shape, column="jam_s"):
-    """b of jam time ~ N^b over the jammed channels of that shape (None with fewer than two)."""
-    mine = of_shape(table, shape).dropna(subset=[column])
+    """b of jam time (or another column) ~ N^b over the jammed channels of that shape (None with
+    fewer than two)."""
+    mine = with_evaluation_cost(of_shape(table, shape)).dropna(subset=[column])
     return slope(mine.granules, mine[column]) if len(mine) >= 2 else None
 
 
+def with_evaluation_cost(table):
+    """The table with the minimisation's time per energy evaluation (s) where its evaluations are
+    known (csvs before 2026-12-24 lack them): jam time = evaluations x this, so the two exponents
+    tell whether a jam grows by its iterations or by their cost."""
+    if "evaluations" not in table:
+        return table.assign(evaluations=np.nan, s_per_evaluation=np.nan)
+    return table.assign(s_per_evaluation=table["minimisation_s"] / table["evaluations"])
+
+
 def figure(table, path):
-    fig, (ax, jam) = plt.subplots(1, 2, figsize=(11, 4.4))
+    fig, (ax, jam, parts) = plt.subplots(1, 3, figsize=(16, 4.4))
+    costed = with_evaluation_cost(table)
     for shape, marker in (("wider", "o"), ("longer", "s")):
         mine = of_shape(table, shape)
         for name, style in (("", "-"), ("_yade", "--"), ("_no_prefetch", ":")):
@@ -183,12 +199,22 @@ def figure(table, path):
             if b is not None:
                 jam.plot(jammed.granules, jammed[column], marker + style, mfc="none" if column != "jam_s" else None,
                          label=f"{shape}, {what} (b = {b:.2f})")
+        evaluated = of_shape(costed, shape).dropna(subset=["evaluations"])
+        for column, style, what in (("evaluations", "-", "energy evaluations"), ("s_per_evaluation", ":", "time per evaluation")):
+            b = jam_exponent(table, shape, column)
+            if b is not None:
+                first = evaluated[column].iloc[0]
+                parts.plot(evaluated.granules, evaluated[column] / first, marker + style, mfc="none" if style == ":" else None,
+                           label=f"{shape}, {what} (b = {b:.2f})")
     base = table[table["shape"] == "both"].dropna(subset=["jam_s"])
+    n = np.array([BASE.n_granules, table.granules.max()])
     if len(base):  # the goal's slope through the study's channel
-        n = np.array([BASE.n_granules, table.granules.max()])
         jam.plot(n, float(base.jam_s.iloc[0]) * (n / n[0]) ** 1.5, "k--", lw=0.8, label="N^1.5 from the study's channel")
+    parts.plot(n, (n / n[0]) ** 0.5, "k--", lw=0.8, label="N^0.5: evaluations that give a jam ~ N^1.5")
+    parts.plot(n, n / n[0], "k:", lw=0.8, label="N")
     for a_, title, label in ((ax, "Brake step, one thread; cost per step ~ N^b", "CPU time per granule-step (µs)"),
-                             (jam, "Jamming a fresh state (run.py --jam_only); time ~ N^b", "wall time (s)")):
+                             (jam, "Jamming a fresh state (run.py --jam_only); time ~ N^b", "wall time (s)"),
+                             (parts, "The minimisation = evaluations x their cost", "relative to the study's channel")):
         a_.set_xscale("log")
         a_.set_yscale("log")
         ticks = sorted(set(table.granules))
@@ -216,17 +242,18 @@ def markdown(table, a):
              "(minimisation alone in brackets). RSS: the process's peak resident memory.", "",
              "| channel | granules | state | contacts | µs of CPU per granule-step, array step | YADE's engines | "
              "no prefetch | array step / YADE's | µs of wall time, array step | Verlet lists | peak RSS (MB), array step "
-             "| YADE's | jamming (s) | its peak RSS (MB) |",
-             "|" + "---|" * 14]
+             "| YADE's | jamming (s) | its peak RSS (MB) | energy evaluations (ns per evaluation and granule) |",
+             "|" + "---|" * 15]
     for _, r in table.iterrows():
         jam = "" if pd.isna(r.get("jam_s")) else f"{r.jam_s:.1f}" + (
             "" if pd.isna(r.get("minimisation_s")) else f" ({r.minimisation_s:.1f})")
+        evals = "" if pd.isna(r.get("evaluations")) else f"{int(r.evaluations):,} ({1e9 * r.minimisation_s / (r.evaluations * r.granules):.0f})"
         jam_rss = "" if pd.isna(r.get("jam_rss_mb")) else f"{r.jam_rss_mb:.0f}"
         lines.append(f"| {r.width:g} m x {r.length:g} m | {int(r.granules)} | {r.state} | {int(r.contacts)} | "
                      f"{r.cpu_us_per_granule_step:.4f} ({r.spread:.0%}) | {r.cpu_us_per_granule_step_yade:.3f} "
                      f"({r.spread_yade:.0%}) | {r.cpu_us_per_granule_step_no_prefetch:.3f} ({r.spread_no_prefetch:.0%}) | "
                      f"{r.cpu_us_per_granule_step / r.cpu_us_per_granule_step_yade:.3f} | {r.us_per_granule_step:.4f} | "
-                     f"{int(r.rebuilds)} | {r.rss_mb:.0f} | {r.rss_mb_yade:.0f} | {jam} | {jam_rss} |")
+                     f"{int(r.rebuilds)} | {r.rss_mb:.0f} | {r.rss_mb_yade:.0f} | {jam} | {jam_rss} | {evals} |")
     lines += ["", "Cost per step ~ N^b (least squares of log cost against log N, the base channel and each shape's), and "
               "the largest over the smallest cost per granule-step:", "",
               "| shape | " + " | ".join(f"b, {LABELS[n]} | largest / smallest" for n in STEPS) + " |",
@@ -238,12 +265,14 @@ def markdown(table, a):
             column = mine[f"cpu_us_per_granule_step{name}"]
             cells.append(f"{exponent(table, shape, f'cpu_us_per_granule_step{name}'):.3f} | {column.max() / column.min():.2f}")
         lines.append(f"| {shape} | " + " | ".join(cells) + " |")
-    lines += ["", "Jamming time ~ N^b (least squares over the channels jammed, the base channel and each shape's):", "",
-              "| shape | channels jammed | b, whole jam | b, minimisation |", "|---|---|---|---|"]
+    lines += ["", "Jamming time ~ N^b (least squares over the channels jammed, the base channel and each shape's); "
+              "the minimisation's time is its energy evaluations times their cost, each with its own b:", "",
+              "| shape | channels jammed | b, whole jam | b, minimisation | b, evaluations | b, time per evaluation |",
+              "|---|---|---|---|---|---|"]
     for shape in ("wider", "longer"):
-        b_jam, b_min = jam_exponent(table, shape), jam_exponent(table, shape, "minimisation_s")
+        bs = [jam_exponent(table, shape, c) for c in ("jam_s", "minimisation_s", "evaluations", "s_per_evaluation")]
         sizes = ", ".join(str(int(n)) for n in of_shape(table, shape).dropna(subset=["jam_s"]).granules)
-        lines.append(f"| {shape} | {sizes} | " + " | ".join("" if b is None else f"{b:.2f}" for b in (b_jam, b_min)) + " |")
+        lines.append(f"| {shape} | {sizes} | " + " | ".join("" if b is None else f"{b:.2f}" for b in bs) + " |")
     for _, r in table.iloc[[0, -1]].iterrows() if "engine_share" in table else ():  # csvs before 2026-12-18 lack it
         lines += ["", f"Where YADE's step goes at {int(r.granules)} granules (its engine timers): "
                   + ", ".join(f"{k} {v:.0%}" for k, v in engine_share(r).items()) + "."]

@@ -110,14 +110,16 @@ def test_the_campaign_cost_table_names_both_settings_and_the_largest_errors():
 def scaling_table():
     """A scaling benchmark's table of five channels: a step cost flat per granule on arrays and as
     N^0.4 per granule on YADE's engines, jams of the base channel and two of each shape costing
-    8 s x (N / 1375)^1.5 wider and ^1.25 longer, their minimisations half of it."""
+    8 s x (N / 1375)^1.5 wider and ^1.25 longer, their minimisations half of it, in 25,000 x
+    (N / 1375)^0.5 and ^0.25 energy evaluations (so each costs in proportion to N)."""
     rows = []
     for shape, sizes, b_jam in (("both", (1375,), 1.5), ("wider", (2750, 5500), 1.5), ("longer", (2750, 5500), 1.25)):
         for n in sizes:
             jam = 8.0 * (n / 1375) ** b_jam
             rows.append({"shape": shape, "width": 0.4 * (n / 1375 if shape == "wider" else 1), "length": 4.0,
                          "granules": n, "state": "jammed", "contacts": 2 * n, "jam_s": jam, "jam_rss_mb": 250.0,
-                         "minimisation_s": jam / 2, "spread": 0.1, "spread_yade": 0.1, "spread_no_prefetch": 0.1,
+                         "minimisation_s": jam / 2, "evaluations": round(25000 * (n / 1375) ** (b_jam - 1)),
+                         "spread": 0.1, "spread_yade": 0.1, "spread_no_prefetch": 0.1,
                          "cpu_us_per_granule_step": 0.05, "cpu_us_per_granule_step_yade": 0.2 * (n / 1375) ** 0.4,
                          "cpu_us_per_granule_step_no_prefetch": 0.3, "us_per_granule_step": 0.05, "rebuilds": 2,
                          "rss_mb": 160.0, "rss_mb_yade": 160.0,
@@ -127,8 +129,10 @@ def scaling_table():
 
 def test_the_scaling_report_gives_the_exponents_of_step_and_jam_and_redraws_from_its_csv(tmp_path, monkeypatch):
     """benchmarks/scaling.py: b of the step cost (1 flat, 1.4 for N^0.4 per granule) and of the
-    jam (1.5 and 1.25, the minimisation's the same) recovered from a table that has them; the csv
-    it writes (the engines' shares as JSON) redraws to the same report."""
+    jam (1.5 and 1.25, the minimisation's the same, split into its evaluations' 0.5 and 0.25 and
+    their cost's 1) recovered from a table that has them, and none of the evaluations from a table
+    of before they were recorded; the csv it writes (the engines' shares as JSON) redraws to the
+    same report."""
     import argparse
 
     from benchmarks import scaling
@@ -138,7 +142,12 @@ def test_the_scaling_report_gives_the_exponents_of_step_and_jam_and_redraws_from
     assert scaling.jam_exponent(table, "wider") == pytest.approx(1.5)
     assert scaling.jam_exponent(table, "longer", "minimisation_s") == pytest.approx(1.25)
     text = scaling.markdown(table, argparse.Namespace(repeats=3))
-    assert "| wider | 1375, 2750, 5500 | 1.50 | 1.50 |" in text and "| longer | 1375, 2750, 5500 | 1.25 | 1.25 |" in text
+    assert "| wider | 1375, 2750, 5500 | 1.50 | 1.50 | 0.50 | 1.00 |" in text
+    assert "| longer | 1375, 2750, 5500 | 1.25 | 1.25 | 0.25 | 1.00 |" in text
+    assert "| 250 | 25,000 (116) |" in text  # the base channel: 4 s / 25,000 / 1,375 granules
+    older = table.drop(columns="evaluations")
+    assert scaling.jam_exponent(older, "wider", "evaluations") is None
+    assert "| longer | 1375, 2750, 5500 | 1.25 | 1.25 |  |  |" in scaling.markdown(older, argparse.Namespace(repeats=3))
     assert "InteractionLoop 75%, SphereNewtonIntegrator 25%" in text
     monkeypatch.setattr(scaling, "WORK", tmp_path)
     (tmp_path / "given.csv").write_text(table.assign(engine_share=table.engine_share.map(json.dumps)).to_csv(index=False))
