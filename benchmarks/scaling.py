@@ -187,25 +187,25 @@ def with_evaluation_cost(table):
 def figure(table, path):
     fig, (ax, jam, parts) = plt.subplots(1, 3, figsize=(16, 4.4))
     costed = with_evaluation_cost(table)
-    for shape, marker in (("wider", "o"), ("longer", "s")):
+    for shape, marker, color in (("wider", "o", "C0"), ("longer", "s", "C2")):  # one colour per shape
         mine = of_shape(table, shape)
         for name, style in (("", "-"), ("_yade", "--"), ("_no_prefetch", ":")):
             b = exponent(table, shape, f"cpu_us_per_granule_step{name}")
-            ax.plot(mine.granules, mine[f"cpu_us_per_granule_step{name}"], marker + style, mfc="none" if name else None,
-                    label=f"{shape}, {LABELS[name]} (b = {b:.2f})")
+            ax.plot(mine.granules, mine[f"cpu_us_per_granule_step{name}"], marker + style, color=color,
+                    mfc="none" if name else None, label=f"{shape}, {LABELS[name]} (b = {b:.2f})")
         jammed = mine.dropna(subset=["jam_s"])
         for column, style, what in (("jam_s", "-", "whole jam"), ("minimisation_s", ":", "minimisation")):
             b = jam_exponent(table, shape, column)
             if b is not None:
-                jam.plot(jammed.granules, jammed[column], marker + style, mfc="none" if column != "jam_s" else None,
-                         label=f"{shape}, {what} (b = {b:.2f})")
+                jam.plot(jammed.granules, jammed[column], marker + style, color=color,
+                         mfc="none" if column != "jam_s" else None, label=f"{shape}, {what} (b = {b:.2f})")
         evaluated = of_shape(costed, shape).dropna(subset=["evaluations"])
         for column, style, what in (("evaluations", "-", "energy evaluations"), ("s_per_evaluation", ":", "time per evaluation")):
             b = jam_exponent(table, shape, column)
             if b is not None:
                 first = evaluated[column].iloc[0]
-                parts.plot(evaluated.granules, evaluated[column] / first, marker + style, mfc="none" if style == ":" else None,
-                           label=f"{shape}, {what} (b = {b:.2f})")
+                parts.plot(evaluated.granules, evaluated[column] / first, marker + style, color=color,
+                           mfc="none" if style == ":" else None, label=f"{shape}, {what} (b = {b:.2f})")
     base = table[table["shape"] == "both"].dropna(subset=["jam_s"])
     n = np.array([BASE.n_granules, table.granules.max()])
     if len(base):  # the goal's slope through the study's channel
