@@ -79,7 +79,8 @@ def jam(channel: Channel, states: Path) -> dict:
     elastic = JamParams(P0=P0, law="hertz", channel=channel)
     report = json.loads((states / elastic.key / "manifest.json").read_text())["report"]
     return {"jam_s": wall, "jam_rss_mb": rss, "minimisation_s": report.get("minimisation_time_s"),
-            "evaluations": report["minimisation"].get("evaluations"), "state": states / JamParams(P0=P0, law="brake", channel=channel).key}
+            "evaluations": report["minimisation"].get("evaluations"),
+            "state": states / JamParams(P0=P0, law="brake", channel=channel).key}
 
 
 #: what a fresh jam reports (the minimiser's energy evaluations: the iterations and their line searches)
@@ -244,10 +245,10 @@ def markdown(table, a):
              "no prefetch | array step / YADE's | µs of wall time, array step | Verlet lists | peak RSS (MB), array step "
              "| YADE's | jamming (s) | its peak RSS (MB) | energy evaluations (ns per evaluation and granule) |",
              "|" + "---|" * 15]
-    for _, r in table.iterrows():
+    for _, r in with_evaluation_cost(table).iterrows():
         jam = "" if pd.isna(r.get("jam_s")) else f"{r.jam_s:.1f}" + (
             "" if pd.isna(r.get("minimisation_s")) else f" ({r.minimisation_s:.1f})")
-        evals = "" if pd.isna(r.get("evaluations")) else f"{int(r.evaluations):,} ({1e9 * r.minimisation_s / (r.evaluations * r.granules):.0f})"
+        evals = "" if pd.isna(r.evaluations) else f"{int(r.evaluations):,} ({1e9 * r.s_per_evaluation / r.granules:.0f})"
         jam_rss = "" if pd.isna(r.get("jam_rss_mb")) else f"{r.jam_rss_mb:.0f}"
         lines.append(f"| {r.width:g} m x {r.length:g} m | {int(r.granules)} | {r.state} | {int(r.contacts)} | "
                      f"{r.cpu_us_per_granule_step:.4f} ({r.spread:.0%}) | {r.cpu_us_per_granule_step_yade:.3f} "
